@@ -1,0 +1,58 @@
+# Defaults of every task. A task file (config/tasks/*.yaml) or the planner node's parameters
+# override any key; unknown keys are rejected. Units: metres, kilograms, seconds, radians,
+# newtons. World frame: z up, gravity along -z. See docs/task_files.md for every key.
+
+robot:                                   # Table I of the paper
+  body_size: [0.3, 0.3, 0.55]            # cuboid l_x, l_y, l_z
+  mass: 80.0
+  inertia: [2.6167, 2.6167, 1.2]         # principal moments, body frame
+  friction_coefficient: 0.7              # mu
+  nominal_height: 1.1                    # h_b: the kinematic box is centred this far below the CoM
+  kinematic_box_size: [0.6, 0.6, 0.2]    # l^k, body frame: x, y in [-0.3, 0.3], z in [-1.2, -1.0]
+  force_gain_max: 2.5                    # bound (j) on each friction-cone gain gamma, in units of m g
+  gravity: 9.81
+
+schedule:
+  dt_min: 0.02                           # bound (i); kept positive: dt sits in denominators
+  dt_max: 0.08
+  max_turn_per_interval: 0.6             # |beta| <= tan(turn / 4) (NOTES trap 2: rotation aliasing)
+
+constraints:
+  orientation: []
+
+cost:                                    # objective weights; all zero = the paper's feasibility problem
+  force: 0.0                             # sum of |f / m g|^2 dt
+  limb_velocity: 0.0                     # sum of |foot velocity|^2 dt
+
+solver:
+  constraint_tolerance: 5.0e-5           # Table I: maximum constraint violation
+  max_iterations: 3000
+  max_wall_time: 60.0                    # s
+  print_level: 0                         # IPOPT verbosity 0..12
+  linear_solver: mumps                   # MUMPS ships with the casadi wheel (HSL solvers do not)
+  optimality_tolerance: 1.0e-6           # IPOPT tol; the objective is usually zero
+  mu_strategy: adaptive
+
+formulation:
+  impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces
+  clearance:                             # foot and body clearance between knots, against the sharp terrain
+    samples_per_interval: 4              # clearance is imposed at this many points per interval (knots included)
+    foot_dilation: 0.04                  # rho: samples may be at most this far apart horizontally
+    body_dilation: 0.1
+    foot_margin: 0.005                   # extra height above the envelope
+    body_margin: 0.01
+    landing_flatness: 0.01               # at touchdown/lift-off the foot's rho-neighbourhood rises at most this
+    gap_edge_margin: 0.05                # footholds keep this far from a gap's edge
+  terrain_smoothing:
+    height_tolerance: 0.005              # smoothing of each kink of an analytic profile, as a height error
+    wall_slope: 20.0                     # slope that replaces vertical walls of gaps and blocks
+  height_map:
+    max_cells: 22500                     # spline coefficients after cropping and block reduction
+    max_input_cells: 4000000             # larger maps are rejected outright
+    max_unknown_fraction: 0.5            # share of NaN cells tolerated
+    map_margin: 0.3                      # positions stay this far inside a gridded map
+
+guess:                                   # automatic initial guess ("linearly spaced", Section III)
+  flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way
+  dt: 0.05                               # initial knot duration, clipped to [dt_min, dt_max]
+  turn_rate_fraction: 0.5                # flights that turn are guessed at this share of max_turn_per_interval

@@ -1,0 +1,139 @@
+"""The automatic initial guess: "linearly spaced positions of the CoM and limb" (Section III).
+
+Built from the task alone, with no per-task tuning: contact locations evenly spaced from start
+to goal (moved out of gaps to the side their flight assigns), the foot on an arc over the
+terrain envelope in flight, the CoM the nominal height above it, orientations turning at a
+constant rate towards each orientation target, and forces carrying the weight.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hopper_planner import quaternion as Q
+from hopper_planner.formulation import Formulation, GapAssignment, assign_gaps
+from hopper_planner.task import Task
+
+_ARC_SAMPLES = 25  # points along a flight to find the highest terrain under it
+
+
+def contact_stations(t: Task, gaps: list[GapAssignment]) -> np.ndarray:
+    """Guessed contact locations, shape (n_contacts, 3)."""
+    c0 = np.asarray(t.initial.com[:2])
+    cf = np.asarray(t.goal.com[:2])
+    n = t.schedule.steps
+    fractions = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(1)
+    xy = c0[None, :] + fractions[:, None] * (cf - c0)[None, :]
+    margin = t.formulation.clearance.gap_edge_margin
+    for g in gaps:
+        u = np.asarray(g.band.direction)
+        for i in range(n):
+            s = xy[i] @ u
+            before = i <= g.flight_phase
+            limit = g.band.start - margin if before == g.forward else g.band.end + margin
+            if (before == g.forward and s > limit) or (before != g.forward and s < limit):
+                xy[i] = xy[i] + (limit - s) * u
+    z = t.terrain.numeric("surface", xy)
+    return np.column_stack([xy, z])
+
+
+def _flight_bump(t: Task, a: np.ndarray, b: np.ndarray) -> float:
+    """Apex height of the foot arc above the chord from a to b (3,), clearing the envelope."""
+    s = np.linspace(0.0, 1.0, _ARC_SAMPLES)
+    chord = a[None, :] + s[:, None] * (b - a)[None, :]
+    envelope = t.terrain.numeric("envelope", chord[:, :2], t.formulation.clearance.foot_dilation)
+    need = np.max(envelope - chord[:, 2])
+    return max(0.0, need) + t.guess.flight_clearance
+
+
+def _orientation_guess(t: Task) -> tuple[np.ndarray, np.ndarray]:
+    """Knot orientations (N+1, 4) turning at a constant rate to each orientation target, and
+    the cumulative turn angle (N+1,) they describe (which quaternions alone lose mod 2π)."""
+    ph = t.phases
+    q0 = np.asarray(t.initial.orientation)
+    quats = np.tile(q0, (ph.n_knots, 1))
+    turned = np.zeros(ph.n_knots)
+    k = np.arange(ph.n_knots)
+    for c in t.constraints.orientation:
+        flight = ph.flight_phases[c.flight_phase]
+        target = flight.knot_at(c.at)
+        rate = c.angle / max(target - flight.start, 1)
+        angle = np.clip(k - flight.start, 0, flight.end - flight.start) * rate
+        turn = np.array([Q.from_axis_angle(c.axis_vector(), a) for a in angle])
+        quats = Q.multiply(turn, quats)
+        turned += np.abs(angle)
+    if t.goal.orientation is not None and not t.constraints.orientation:
+        quats = Q.slerp(q0, np.asarray(t.goal.orientation), np.linspace(0, 1, ph.n_knots))
+        turned = Q.angle_between(quats, q0)
+    for i in range(1, ph.n_knots):  # keep consecutive quaternions in one hemisphere
+        if np.dot(quats[i], quats[i - 1]) < 0.0:
+            quats[i] = -quats[i]
+    return quats, turned
+
+
+def _flight_time(t: Task, bump: float, turn: float) -> float:
+    """Guessed flight duration: long enough to rise by `bump` ballistically, and to turn by
+    `turn` at ``guess.turn_rate_fraction`` of the largest turn per interval."""
+    s = t.schedule
+    ballistic = math.sqrt(8.0 * bump / t.robot.gravity)
+    per_interval = t.guess.turn_rate_fraction * s.max_turn_per_interval
+    rotating = turn / per_interval * s.dt_max
+    return max(ballistic, rotating)
+
+
+def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
+    """The guess vector x0 for `form`, for task `t` (of the structure `form` was built for)."""
+    ph = t.phases
+    r = t.robot
+    k_phase = t.schedule.knots_per_phase
+    stations = contact_stations(t, assign_gaps(t))
+    travel = stations[-1, :2] - stations[0, :2]
+    direction = travel / np.linalg.norm(travel) if np.linalg.norm(travel) > 1e-9 else np.zeros(2)
+    lean = 0.5 * r.kinematic_box_size[0] / 2.0  # CoM shift over the foot during stance
+    quats, turned = _orientation_guess(t)
+
+    dt = np.full(ph.n_intervals, np.clip(t.guess.dt, t.schedule.dt_min, t.schedule.dt_max))
+    foot = np.zeros((ph.n_knots, 3))
+    com = np.zeros((ph.n_knots, 3))
+    for phase in ph.phases:
+        span = np.arange(phase.start, phase.end + 1)
+        s = (span - phase.start) / k_phase
+        if phase.kind == "contact":
+            j = phase.index
+            foot[span] = stations[j]
+            start_xy = stations[j, :2] - (lean * direction if j > 0 else 0.0)
+            end_xy = stations[j, :2] + (lean * direction if j < t.schedule.steps - 1 else 0.0)
+            if j == 0:
+                start_xy = np.asarray(t.initial.com[:2])
+            if j == t.schedule.steps - 1:
+                end_xy = np.asarray(t.goal.com[:2])
+            com[span, :2] = start_xy + s[:, None] * (end_xy - start_xy)
+            com[span, 2] = stations[j, 2] + r.nominal_height
+            continue
+        a, b = stations[phase.index], stations[phase.index + 1]
+        bump = _flight_bump(t, a, b)
+        flight_time = _flight_time(t, bump, float(turned[phase.end] - turned[phase.start]))
+        dt[phase.intervals] = np.clip(flight_time / k_phase, t.schedule.dt_min, t.schedule.dt_max)
+        flight_time = float(np.sum(dt[phase.intervals]))
+        rise = max(bump, r.gravity * flight_time ** 2 / 8.0)
+        start_xy = a[:2] + lean * direction
+        end_xy = b[:2] - lean * direction
+        com[span, :2] = start_xy + s[:, None] * (end_xy - start_xy)
+        com[span, 2] = (a[2] + s * (b[2] - a[2])) + r.nominal_height + 4.0 * s * (1.0 - s) * rise
+        # the foot rides at the centre of the leg box, corrected to meet the contact locations
+        leg = Q.rotate(quats[span], np.broadcast_to(r.box_center, (span.size, 3)))
+        riding = com[span] + leg
+        foot[span] = (riding + (1.0 - s)[:, None] * (a - riding[0])[None, :]
+                      + s[:, None] * (b - riding[-1])[None, :])
+    com[0] = t.initial.com
+    com[-1] = t.goal.com
+    alpha = Q.multiply(Q.conjugate(quats[:-1]), quats[1:])
+    beta = Q.cayley_inverse(alpha)
+    return form.variables.pack({
+        "com": com[1:], "quat": quats[1:], "beta": beta, "dt": dt,
+        "gamma": np.full((len(ph.contact_set), 4), 1.0 / 4),  # the rays share the weight
+        "stance": stations, "flight_foot": foot[list(ph.flight_set)],
+        "limb_velocity": np.array([(foot[k + 1] - foot[k]) / dt[k]
+                                   for k in ph.flight_intervals]).reshape(-1, 3),
+    })

@@ -1,0 +1,95 @@
+"""plan(task) -> Plan: build (or reuse) the NLP, guess, solve with IPOPT, read the knots out."""
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from typing import Optional
+
+import numpy as np
+
+from hopper_planner import integrators as I
+from hopper_planner.formulation import Formulation, assign_gaps
+from hopper_planner.initial_guess import build_initial_guess
+from hopper_planner.plan import Plan, SolverStats
+from hopper_planner.schema import to_dict
+from hopper_planner.solver import CompiledProblem, StopFlag
+from hopper_planner.task import Task
+
+
+def _structure_key(task: Task) -> str:
+    """What must match for two tasks to share one compiled NLP (all but start and goal)."""
+    data = {name: to_dict(getattr(task, name)) for name in
+            ("robot", "schedule", "constraints", "cost", "solver", "formulation")}
+    gaps = [(g.band, g.flight_phase, g.forward) for g in assign_gaps(task)]
+    return repr((data, id(task.terrain), task.goal.orientation is not None, gaps))
+
+
+class Planner:
+    """Plans tasks, keeping the last few compiled problems (no global state)."""
+
+    def __init__(self, cache_size: int = 4):
+        self.cache_size = cache_size
+        self._cache: "OrderedDict[str, CompiledProblem]" = OrderedDict()
+
+    def compile(self, task: Task) -> tuple[CompiledProblem, float]:
+        """The compiled problem for this task's structure and the time spent building it."""
+        key = _structure_key(task)
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key], 0.0
+        start = time.perf_counter()
+        problem = CompiledProblem(Formulation(task), task.solver)
+        build = time.perf_counter() - start
+        self._cache[key] = problem
+        while len(self._cache) > self.cache_size:
+            self._cache.popitem(last=False)
+        return problem, build
+
+    def plan(self, task: Task, stop: Optional[StopFlag] = None) -> Plan:
+        """Solve `task`. The Plan's ``solver.success`` says whether it may be used."""
+        problem, build_time = self.compile(task)
+        form = problem.form
+        x0 = build_initial_guess(form, task)
+        lbx, ubx = form.bounds(task)
+        outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop)
+        return extract_plan(form, task, outcome, build_time)
+
+
+def extract_plan(form: Formulation, task: Task, outcome, build_time: float) -> Plan:
+    """Knot arrays from the solution vector, with velocities from the discrete momenta."""
+    r = task.robot
+    outputs = form.output_function()(outcome.x, form.parameter_values(task))
+    com, quat, foot, force, dt, lf, rf, lt, rt, alpha = [np.asarray(o) for o in outputs]
+    dt = dt.ravel()
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    velocity = I.knot_velocities(r.mass, r.gravity, com.T, dt, lf.T, rf.T)
+    omega = I.knot_angular_velocities(r.inertia_diagonal, alpha.T, dt, lt.T, rt.T)
+    lbx, ubx = form.bounds(task)
+    bound_violation = float(np.max(np.maximum(np.maximum(lbx - outcome.x, outcome.x - ubx), 0.0),
+                                   initial=0.0))
+    violation, group, knot = form.constraints.worst(outcome.g)
+    if bound_violation > violation:
+        violation, group, knot = bound_violation, "variable_bounds", None
+    finite = bool(np.all(np.isfinite(outcome.x)))
+    success = outcome.ipopt_success and finite and violation <= task.solver.constraint_tolerance
+    if success:
+        message = "plan satisfies every constraint within tolerance"
+    elif outcome.stopped:
+        message = "preempted: the solve was stopped before it converged"
+    else:
+        message = (f"IPOPT returned {outcome.status} after {outcome.iterations} iterations; "
+                   f"largest remaining violation {violation:.3g} in {group or 'bounds'}"
+                   + (f" at knot {knot}" if knot is not None else ""))
+    stats = SolverStats(
+        success=success, status=outcome.status, iterations=outcome.iterations,
+        build_time_s=build_time, solve_time_s=outcome.solve_time_s, max_violation=violation,
+        worst_constraint=group, worst_knot=knot, n_variables=form.variables.size,
+        n_constraints=form.constraints.size, objective=outcome.objective, message=message)
+    contact = np.asarray(form.phases.in_contact(), bool)
+    return Plan(task=task.name, t=t, com=com.T, quat_wxyz=quat.T, omega_body=omega,
+                foot=foot.T, force=force.T, contact=contact, solver=stats, velocity=velocity)
+
+
+def plan(task: Task, stop: Optional[StopFlag] = None) -> Plan:
+    """Plan one task with a fresh planner."""
+    return Planner(cache_size=1).plan(task, stop)

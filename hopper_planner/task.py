@@ -1,0 +1,252 @@
+"""Tasks: robot, terrain, initial state, goal, phase schedule, extra constraints, cost, solver.
+
+A task file is YAML with the sections below; every section is merged over
+``config/defaults.yaml`` and parsed strictly (unknown keys, wrong types, NaN/inf and physically
+impossible values raise :class:`~hopper_planner.errors.TaskError` naming the key).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Optional, Union
+
+import numpy as np
+import yaml
+
+from hopper_planner import quaternion as Q
+from hopper_planner import resources
+from hopper_planner.errors import TaskError
+from hopper_planner.model import RobotModel
+from hopper_planner.phases import PhaseSchedule
+from hopper_planner.schema import Vector, merge, parse, spec
+from hopper_planner.terrain import Terrain, TerrainSpec
+from hopper_planner.terrain.features import SmoothingOptions, feature_terrain
+from hopper_planner.terrain.grid import GridOptions
+
+_UNIT_NORM_TOLERANCE = 1e-3  # quaternions typed by hand carry a few digits
+
+
+def _unit_quaternion(values: Vector, key: str) -> Vector:
+    norm = math.sqrt(sum(v * v for v in values))
+    if abs(norm - 1.0) > _UNIT_NORM_TOLERANCE:
+        raise TaskError(key, f"must be a unit quaternion (w, x, y, z); its norm is {norm:.6g}")
+    return tuple(v / norm for v in values)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    com: Vector = field(metadata=spec(length=3))
+    velocity: Vector = field(metadata=spec(length=3))
+    orientation: Vector = field(metadata=spec(length=4))
+    angular_velocity: Vector = field(metadata=spec(length=3, doc="body frame"))
+
+    def check(self, key: str) -> None:
+        object.__setattr__(self, "orientation",
+                           _unit_quaternion(self.orientation, f"{key}.orientation"))
+
+
+@dataclass(frozen=True)
+class Goal:
+    com: Vector = field(metadata=spec(length=3))
+    orientation: Optional[Vector] = field(default=None, metadata=spec(length=4))
+
+    def check(self, key: str) -> None:
+        if self.orientation is not None:
+            object.__setattr__(self, "orientation",
+                               _unit_quaternion(self.orientation, f"{key}.orientation"))
+
+
+@dataclass(frozen=True)
+class ScheduleOptions:
+    steps: int = field(metadata=spec(ge=1, doc="contact phases"))
+    knots_per_phase: int = field(metadata=spec(ge=2, doc="intervals per phase"))
+    dt_min: float = field(metadata=spec(gt=0.0))
+    dt_max: float = field(metadata=spec(gt=0.0))
+    max_turn_per_interval: float = field(metadata=spec(gt=0.0, le=math.pi))
+
+    def check(self, key: str) -> None:
+        if self.dt_max < self.dt_min:
+            raise TaskError(f"{key}.dt_max", f"must be >= dt_min ({self.dt_min})")
+
+    def phases(self) -> PhaseSchedule:
+        return PhaseSchedule(self.steps, self.knots_per_phase)
+
+
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class OrientationConstraint:
+    """Orientation at one knot of a flight phase: a turn of ``angle`` about the world ``axis``
+    applied to the initial orientation, q = q_axis(angle) ⊗ q_0 (the somersault of Case 3)."""
+
+    flight_phase: int = field(metadata=spec(ge=0, doc="0 = first flight"))
+    at: Literal["start", "middle", "end"]
+    axis: Union[Literal["x", "y", "z"], Vector] = field(metadata=spec(length=3))
+    angle: float = field(metadata=spec(doc="rad"))
+
+    def axis_vector(self) -> np.ndarray:
+        vector = np.asarray(_AXES[self.axis] if isinstance(self.axis, str) else self.axis)
+        return vector / np.linalg.norm(vector)
+
+    def check(self, key: str) -> None:
+        if not isinstance(self.axis, str) and np.linalg.norm(self.axis) < 1e-9:
+            raise TaskError(f"{key}.axis", "must be a non-zero vector")
+
+    def target(self, initial: np.ndarray) -> np.ndarray:
+        """Target unit quaternion (4,) given the initial orientation (4,)."""
+        return Q.multiply(Q.from_axis_angle(self.axis_vector(), self.angle), initial)
+
+
+@dataclass(frozen=True)
+class GapCrossing:
+    """Assign gap number ``gap`` (in the order of the terrain's gaps) to flight ``flight_phase``."""
+
+    gap: int = field(metadata=spec(ge=0))
+    flight_phase: int = field(metadata=spec(ge=0))
+
+
+@dataclass(frozen=True)
+class Constraints:
+    orientation: list[OrientationConstraint] = field(default_factory=list)
+    gap_crossings: Optional[list[GapCrossing]] = None  # None: assigned automatically
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    force: float = field(metadata=spec(ge=0.0))
+    limb_velocity: float = field(metadata=spec(ge=0.0))
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    constraint_tolerance: float = field(metadata=spec(gt=0.0))
+    max_iterations: int = field(metadata=spec(ge=1))
+    max_wall_time: float = field(metadata=spec(gt=0.0))
+    print_level: int = field(metadata=spec(ge=0, le=12))
+    linear_solver: Literal["mumps", "spral"]
+    optimality_tolerance: float = field(metadata=spec(gt=0.0))
+    mu_strategy: Literal["adaptive", "monotone"] = field()
+
+
+@dataclass(frozen=True)
+class ClearanceOptions:
+    samples_per_interval: int = field(metadata=spec(ge=1))
+    foot_dilation: float = field(metadata=spec(gt=0.0))
+    body_dilation: float = field(metadata=spec(gt=0.0))
+    foot_margin: float = field(metadata=spec(ge=0.0))
+    body_margin: float = field(metadata=spec(ge=0.0))
+    landing_flatness: float = field(metadata=spec(gt=0.0))
+    gap_edge_margin: float = field(metadata=spec(ge=0.0))
+
+
+@dataclass(frozen=True)
+class HeightMapOptions(GridOptions):
+    map_margin: float = field(metadata=spec(ge=0.0))
+
+
+@dataclass(frozen=True)
+class FormulationOptions:
+    impulse_split: Literal["paper", "linear"]
+    clearance: ClearanceOptions
+    terrain_smoothing: SmoothingOptions
+    height_map: HeightMapOptions
+
+
+@dataclass(frozen=True)
+class GuessOptions:
+    flight_clearance: float = field(metadata=spec(ge=0.0))
+    dt: float = field(metadata=spec(gt=0.0))
+    turn_rate_fraction: float = field(metadata=spec(gt=0.0, le=1.0))
+
+
+@dataclass(frozen=True)
+class TaskFile:
+    """The schema of a task file after merging with the defaults."""
+
+    robot: RobotModel
+    initial: InitialState
+    goal: Goal
+    terrain: TerrainSpec
+    schedule: ScheduleOptions
+    constraints: Constraints
+    cost: CostWeights
+    solver: SolverOptions
+    formulation: FormulationOptions
+    guess: GuessOptions
+    name: str = "task"
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything the formulation needs; ``terrain`` may come from a file or a height map."""
+
+    name: str
+    robot: RobotModel
+    terrain: Terrain
+    initial: InitialState
+    goal: Goal
+    schedule: ScheduleOptions
+    constraints: Constraints
+    cost: CostWeights
+    solver: SolverOptions
+    formulation: FormulationOptions
+    guess: GuessOptions
+
+    @property
+    def phases(self) -> PhaseSchedule:
+        return self.schedule.phases()
+
+    def replace(self, **changes: Any) -> "Task":
+        return dataclasses.replace(self, **changes)
+
+
+def task_from_dict(data: Any, name: str = "task") -> Task:
+    """Parse a task dictionary (merged over the defaults) and check it; raises TaskError."""
+    if not isinstance(data, dict):
+        raise TaskError("(top level)", f"a task must be a mapping of sections, got {type(data).__name__}")
+    merged = merge(resources.defaults(), data)
+    merged.setdefault("name", name)
+    parsed: TaskFile = parse(TaskFile, merged)
+    terrain = feature_terrain(parsed.terrain, parsed.formulation.terrain_smoothing, "terrain")
+    fields = {f.name: getattr(parsed, f.name) for f in dataclasses.fields(TaskFile)}
+    fields["terrain"] = terrain
+    task = Task(**fields)
+    check_task(task)
+    return task
+
+
+def load_task(name_or_path: str) -> Task:
+    """Load a shipped task by name (``obstacle``) or a task file by path; raises TaskError."""
+    path = resources.task_path(name_or_path)
+    if not path.is_file():
+        shipped = ", ".join(resources.task_names())
+        raise TaskError("", f"no task file {str(path)!r} (shipped tasks: {shipped})")
+    try:
+        data = resources.load_yaml(path)
+    except yaml.YAMLError as error:
+        raise TaskError("", f"{path}: malformed YAML: {error}".replace("\n", " ")) from None
+    return task_from_dict(data, Path(path).stem)
+
+
+def check_task(task: Task) -> None:
+    """Cross-section checks; the reachability ones are necessary conditions, not sufficient."""
+    from hopper_planner.reachability import check_reachable
+
+    phases = task.phases
+    n_flights = len(phases.flight_phases)
+    for i, c in enumerate(task.constraints.orientation):
+        if c.flight_phase >= n_flights:
+            raise TaskError(f"constraints.orientation[{i}].flight_phase",
+                            f"there are only {n_flights} flight phases (numbered from 0)")
+    gaps = task.terrain.gaps()
+    for i, g in enumerate(task.constraints.gap_crossings or []):
+        if g.gap >= len(gaps):
+            raise TaskError(f"constraints.gap_crossings[{i}].gap",
+                            f"the terrain has {len(gaps)} gaps (numbered from 0)")
+        if g.flight_phase >= n_flights:
+            raise TaskError(f"constraints.gap_crossings[{i}].flight_phase",
+                            f"there are only {n_flights} flight phases (numbered from 0)")
+    check_reachable(task)

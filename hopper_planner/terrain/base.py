@@ -1,0 +1,80 @@
+"""The terrain interface the formulation, the initial guess and the validation use."""
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import casadi as ca
+import numpy as np
+
+from hopper_planner import backend as B
+
+
+@dataclass(frozen=True)
+class GapBand:
+    """A band where the foot must not land: direction·xy ∈ (start, end); direction (2,) unit."""
+
+    direction: tuple[float, float]
+    start: float
+    end: float
+
+    def coordinate(self, xy: np.ndarray) -> np.ndarray:
+        """direction · xy for points (..., 2) -> (...)."""
+        return np.asarray(xy, dtype=float) @ np.asarray(self.direction)
+
+
+class Terrain(abc.ABC):
+    """A height map h_map(x, y) with three faces.
+
+    - :meth:`height`: the real, sharp terrain (numpy), what validation checks against;
+    - :meth:`surface`: a smooth approximation the foot stands on (eq. 2) and whose normal
+      orients the friction cone (eq. 4);
+    - :meth:`envelope`: a smooth function never below the sharp terrain dilated horizontally by
+      ``dilation`` metres, for clearance (eq. 5 and the between-knot checks).
+    """
+
+    @abc.abstractmethod
+    def height(self, xy: np.ndarray) -> np.ndarray:
+        """Sharp terrain height at points (..., 2) -> (...)."""
+
+    @abc.abstractmethod
+    def surface(self, xy: Any) -> Any:
+        """Smooth height (CasADi expression of a 2-vector, or numpy (..., 2) -> (...))."""
+
+    @abc.abstractmethod
+    def envelope(self, xy: Any, dilation: float) -> Any:
+        """Smooth upper bound of max_{|d| <= dilation} height(xy + d)."""
+
+    def extent(self) -> Optional[tuple[float, float, float, float]]:
+        """(x_min, x_max, y_min, y_max) where the terrain is known, or None if unbounded."""
+        return None
+
+    def is_flat(self) -> bool:
+        """True when the terrain is one plane height: its envelopes equal it for any dilation."""
+        return False
+
+    def gaps(self) -> list[GapBand]:
+        """Bands the foot must not land in (gaps of an analytic terrain)."""
+        return []
+
+    def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
+        """Unit normal n and tangents t1, t2 of the smooth surface at xy (CasADi 2-vector)."""
+        sym = ca.SX.sym("xy", 2)
+        grad = ca.gradient(self.surface(sym), sym)
+        frame = ca.Function("normal_frame", [sym], [grad])
+        hx, hy = B.split(frame(xy), 2)
+        norm = ca.sqrt(1.0 + hx * hx + hy * hy)
+        n = ca.vertcat(-hx, -hy, 1.0) / norm
+        t1 = ca.vertcat(1.0, 0.0, hx) / ca.sqrt(1.0 + hx * hx)
+        t2 = B.cross(n, t1)
+        return n, t1, t2
+
+    def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:
+        """Evaluate ``surface`` or ``envelope`` at numpy points (..., 2) -> (...)."""
+        xy = np.asarray(xy, dtype=float)
+        flat = xy.reshape(-1, 2)
+        sym = ca.SX.sym("xy", 2)
+        expr = self.surface(sym) if kind == "surface" else self.envelope(sym, dilation)
+        fun = ca.Function(kind, [sym], [expr]).map(flat.shape[0])
+        return np.asarray(fun(flat.T)).reshape(xy.shape[:-1])

@@ -1,0 +1,161 @@
+"""Gridded height maps, the form a ROS height map arrives in.
+
+Layout: ``heights[iy, ix]`` is the height at x = origin[0] + ix * resolution,
+y = origin[1] + iy * resolution (square cells; rows along y). NaN marks unknown cells.
+
+- sharp terrain: bilinear interpolation of the cells (unknown cells filled from the nearest
+  known one), constant beyond the edges;
+- surface: the cubic B-spline whose coefficients are the cell heights (a smoothing spline
+  without ringing: each value is a convex combination of nearby heights, exact on flat ground);
+- envelope(d): the same kind of spline with coefficients max-filtered over a disk of radius
+  d + 2√2 resolution + 2 cells, which cannot dip below the sharp terrain dilated by d.
+Large maps are cropped to a region of interest and block-reduced (mean for the surface, max for
+the envelope) to at most ``max_cells`` spline coefficients, bounding memory and build time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import casadi as ca
+import numpy as np
+from scipy import ndimage
+
+from hopper_planner.errors import TerrainError
+from hopper_planner.schema import spec
+from hopper_planner.terrain.base import Terrain
+
+_SPLINE_REACH = 2  # cells: a cubic B-spline value mixes coefficients up to 2 cells away
+
+
+@dataclass(frozen=True)
+class GridOptions:
+    """Limits for gridded maps (``formulation.height_map``)."""
+
+    max_cells: int = field(metadata=spec(gt=0))
+    max_unknown_fraction: float = field(metadata=spec(ge=0.0, le=1.0))
+    max_input_cells: int = field(metadata=spec(gt=0))
+
+
+def _fill_unknown(heights: np.ndarray) -> np.ndarray:
+    """Replace NaN cells by their nearest known neighbour."""
+    unknown = ~np.isfinite(heights)
+    if not unknown.any():
+        return heights
+    index = ndimage.distance_transform_edt(unknown, return_distances=False, return_indices=True)
+    return heights[tuple(index)]
+
+
+def _disk(radius_cells: float) -> np.ndarray:
+    r = int(np.ceil(radius_cells))
+    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    return (xx ** 2 + yy ** 2) <= radius_cells ** 2 + 1e-9
+
+
+def _block_reduce(heights: np.ndarray, factor: int, how: str) -> np.ndarray:
+    rows = -(-heights.shape[0] // factor) * factor
+    cols = -(-heights.shape[1] // factor) * factor
+    padded = np.pad(heights, ((0, rows - heights.shape[0]), (0, cols - heights.shape[1])),
+                    mode="edge")
+    blocks = padded.reshape(rows // factor, factor, cols // factor, factor)
+    return blocks.max(axis=(1, 3)) if how == "max" else blocks.mean(axis=(1, 3))
+
+
+class GridTerrain(Terrain):
+    """A terrain from a regular grid of heights."""
+
+    def __init__(self, heights: np.ndarray, resolution: float, origin: tuple[float, float],
+                 options: GridOptions):
+        heights = np.asarray(heights, dtype=float)
+        if heights.ndim != 2 or heights.shape[0] < 4 or heights.shape[1] < 4:
+            raise TerrainError(f"height map must be a 2-D grid of at least 4 x 4 cells, "
+                               f"got shape {heights.shape}")
+        if heights.size > options.max_input_cells:
+            raise TerrainError(f"height map has {heights.size} cells, more than the limit of "
+                               f"{options.max_input_cells} (formulation.height_map.max_input_cells)")
+        if not (np.isfinite(resolution) and resolution > 0.0):
+            raise TerrainError(f"height map resolution must be positive, got {resolution}")
+        if not np.all(np.isfinite(origin)):
+            raise TerrainError("height map origin must be finite")
+        known = np.isfinite(heights)
+        if not known.any():
+            raise TerrainError("height map has no known cell (all NaN)")
+        unknown_fraction = 1.0 - known.mean()
+        if unknown_fraction > options.max_unknown_fraction:
+            raise TerrainError(f"height map is {100 * unknown_fraction:.0f}% unknown, more than "
+                               f"{100 * options.max_unknown_fraction:.0f}% allowed")
+        self.raw = heights
+        self.filled = _fill_unknown(heights)
+        self.resolution = float(resolution)
+        self.origin = (float(origin[0]), float(origin[1]))
+        self.options = options
+        self.unknown_fraction = float(unknown_fraction)
+        self._splines: dict[Any, ca.Function] = {}
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.filled.shape  # type: ignore[return-value]
+
+    def extent(self) -> tuple[float, float, float, float]:
+        rows, cols = self.shape
+        x0, y0 = self.origin
+        return (x0, x0 + (cols - 1) * self.resolution, y0, y0 + (rows - 1) * self.resolution)
+
+    def spline_extent(self) -> tuple[float, float, float, float]:
+        """Where the splines are valid: the extent shrunk by the spline's reach."""
+        x0, x1, y0, y1 = self.extent()
+        m = (_SPLINE_REACH + 1) * self.resolution * self._factor()
+        return (x0 + m, x1 - m, y0 + m, y1 - m)
+
+    def _factor(self) -> int:
+        return max(1, int(np.ceil(np.sqrt(self.filled.size / self.options.max_cells))))
+
+    def is_flat(self) -> bool:
+        return bool(np.ptp(self.filled) == 0.0)
+
+    def height(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy, dtype=float)
+        rows, cols = self.shape
+        fx = np.clip((xy[..., 0] - self.origin[0]) / self.resolution, 0.0, cols - 1.0)
+        fy = np.clip((xy[..., 1] - self.origin[1]) / self.resolution, 0.0, rows - 1.0)
+        return ndimage.map_coordinates(self.filled, [fy.ravel(), fx.ravel()], order=1,
+                                       mode="nearest").reshape(fx.shape)
+
+    def _spline(self, dilation: Optional[float]) -> ca.Function:
+        """Cached B-spline of the surface (dilation None) or of an envelope."""
+        if dilation in self._splines:
+            return self._splines[dilation]
+        factor = self._factor()
+        if dilation is None:
+            coeffs = _block_reduce(self.filled, factor, "mean")
+        else:
+            coarse = _block_reduce(self.filled, factor, "max")
+            res = self.resolution * factor
+            radius = dilation / res + 2.0 * np.sqrt(2.0) + _SPLINE_REACH
+            coeffs = ndimage.maximum_filter(coarse, footprint=_disk(radius), mode="nearest")
+        res = self.resolution * factor
+        rows, cols = coeffs.shape
+        xs = self.origin[0] + np.arange(cols) * res
+        ys = self.origin[1] + np.arange(rows) * res
+        # Values of the coefficient spline at the nodes, so that the interpolating spline is
+        # that same smoothing spline (CasADi's interpolant is callable from SX graphs).
+        w = np.array([1.0, 4.0, 1.0]) / 6.0
+        values = ndimage.convolve1d(ndimage.convolve1d(coeffs, w, axis=0, mode="nearest"),
+                                    w, axis=1, mode="nearest")
+        fun = ca.interpolant(f"grid_{'surface' if dilation is None else 'envelope'}", "bspline",
+                             [xs, ys], values.T.ravel(order="F"))
+        self._splines[dilation] = fun
+        return fun
+
+    def surface(self, xy: Any) -> Any:
+        return self._call(self._spline(None), xy)
+
+    def envelope(self, xy: Any, dilation: float) -> Any:
+        return self._call(self._spline(float(dilation)), xy)
+
+    @staticmethod
+    def _call(fun: ca.Function, xy: Any) -> Any:
+        if isinstance(xy, np.ndarray):
+            flat = xy.reshape(-1, 2)
+            return np.asarray(fun.map(flat.shape[0])(flat.T)).reshape(xy.shape[:-1])
+        return fun(xy)

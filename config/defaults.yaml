@@ -56,3 +56,19 @@ guess:                                   # automatic initial guess ("linearly sp
   flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way
   dt: 0.05                               # initial knot duration, clipped to [dt_min, dt_max]
   turn_rate_fraction: 0.5                # flights that turn are guessed at this share of max_turn_per_interval
+
+validation:                              # re-integration of a plan and its feasibility checks
+  method: DOP853                         # scipy solve_ivp method (DOP853 or Radau)
+  rtol: 1.0e-10
+  atol: 1.0e-12
+  samples_per_interval: 20               # dense checks between knots
+  force_tolerance: 1.0                   # N: "no force" means below this
+  foot_speed_tolerance: 1.0e-6           # m/s: "no foot motion" means below this
+  friction_tolerance: 1.0e-6             # relative slack on |f_t| <= mu f_n
+  contact_height_tolerance: 0.005        # m: foot on the sharp terrain at contact
+  penetration_tolerance: 0.001           # m: foot and body may not go deeper than this
+  kinematic_tolerance: 0.005             # m: leg box slack on the interpolated motion
+  body_face_samples: 5                   # points per body-box edge for the terrain check
+  max_com_rmse: 0.02                     # m, per axis, simulation vs plan
+  max_orientation_error: 0.35            # rad, eq. (17), simulation vs plan
+  max_goal_error: 0.05                   # m, simulated final CoM vs goal

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from hopper_planner.formulation import Formulation
-from hopper_planner.task import SolverOptions
+from hopper_planner.options import SolverOptions
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 

@@ -22,8 +22,9 @@ from hopper_planner.model import RobotModel
 from hopper_planner.phases import PhaseSchedule
 from hopper_planner.schema import Vector, merge, parse, spec
 from hopper_planner.terrain import Terrain, TerrainSpec
-from hopper_planner.terrain.features import SmoothingOptions, feature_terrain
-from hopper_planner.terrain.grid import GridOptions
+from hopper_planner.options import (CostWeights, FormulationOptions, GuessOptions, SolverOptions,
+                                    ValidationOptions)
+from hopper_planner.terrain.features import feature_terrain
 
 _UNIT_NORM_TOLERANCE = 1e-3  # quaternions typed by hand carry a few digits
 
@@ -115,54 +116,6 @@ class Constraints:
 
 
 @dataclass(frozen=True)
-class CostWeights:
-    force: float = field(metadata=spec(ge=0.0))
-    limb_velocity: float = field(metadata=spec(ge=0.0))
-
-
-@dataclass(frozen=True)
-class SolverOptions:
-    constraint_tolerance: float = field(metadata=spec(gt=0.0))
-    max_iterations: int = field(metadata=spec(ge=1))
-    max_wall_time: float = field(metadata=spec(gt=0.0))
-    print_level: int = field(metadata=spec(ge=0, le=12))
-    linear_solver: Literal["mumps", "spral"]
-    optimality_tolerance: float = field(metadata=spec(gt=0.0))
-    mu_strategy: Literal["adaptive", "monotone"] = field()
-
-
-@dataclass(frozen=True)
-class ClearanceOptions:
-    samples_per_interval: int = field(metadata=spec(ge=1))
-    foot_dilation: float = field(metadata=spec(gt=0.0))
-    body_dilation: float = field(metadata=spec(gt=0.0))
-    foot_margin: float = field(metadata=spec(ge=0.0))
-    body_margin: float = field(metadata=spec(ge=0.0))
-    landing_flatness: float = field(metadata=spec(gt=0.0))
-    gap_edge_margin: float = field(metadata=spec(ge=0.0))
-
-
-@dataclass(frozen=True)
-class HeightMapOptions(GridOptions):
-    map_margin: float = field(metadata=spec(ge=0.0))
-
-
-@dataclass(frozen=True)
-class FormulationOptions:
-    impulse_split: Literal["paper", "linear"]
-    clearance: ClearanceOptions
-    terrain_smoothing: SmoothingOptions
-    height_map: HeightMapOptions
-
-
-@dataclass(frozen=True)
-class GuessOptions:
-    flight_clearance: float = field(metadata=spec(ge=0.0))
-    dt: float = field(metadata=spec(gt=0.0))
-    turn_rate_fraction: float = field(metadata=spec(gt=0.0, le=1.0))
-
-
-@dataclass(frozen=True)
 class TaskFile:
     """The schema of a task file after merging with the defaults."""
 
@@ -176,6 +129,7 @@ class TaskFile:
     solver: SolverOptions
     formulation: FormulationOptions
     guess: GuessOptions
+    validation: ValidationOptions
     name: str = "task"
 
 
@@ -194,6 +148,7 @@ class Task:
     solver: SolverOptions
     formulation: FormulationOptions
     guess: GuessOptions
+    validation: ValidationOptions
 
     @property
     def phases(self) -> PhaseSchedule:

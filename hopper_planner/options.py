@@ -1,0 +1,88 @@
+"""Option sections shared by task files and node parameters: cost, solver, formulation,
+initial guess and validation. Values come from config/defaults.yaml; there are no defaults in
+code."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from hopper_planner.schema import spec
+from hopper_planner.terrain.features import SmoothingOptions
+from hopper_planner.terrain.grid import GridOptions
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    force: float = field(metadata=spec(ge=0.0))
+    limb_velocity: float = field(metadata=spec(ge=0.0))
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    constraint_tolerance: float = field(metadata=spec(gt=0.0))
+    max_iterations: int = field(metadata=spec(ge=1))
+    max_wall_time: float = field(metadata=spec(gt=0.0))
+    print_level: int = field(metadata=spec(ge=0, le=12))
+    linear_solver: Literal["mumps", "spral"]
+    optimality_tolerance: float = field(metadata=spec(gt=0.0))
+    mu_strategy: Literal["adaptive", "monotone"] = field()
+
+
+@dataclass(frozen=True)
+class ClearanceOptions:
+    samples_per_interval: int = field(metadata=spec(ge=1))
+    foot_dilation: float = field(metadata=spec(gt=0.0))
+    body_dilation: float = field(metadata=spec(gt=0.0))
+    foot_margin: float = field(metadata=spec(ge=0.0))
+    body_margin: float = field(metadata=spec(ge=0.0))
+    landing_flatness: float = field(metadata=spec(gt=0.0))
+    gap_edge_margin: float = field(metadata=spec(ge=0.0))
+
+
+@dataclass(frozen=True)
+class HeightMapOptions(GridOptions):
+    map_margin: float = field(metadata=spec(ge=0.0))
+
+
+@dataclass(frozen=True)
+class FormulationOptions:
+    impulse_split: Literal["paper", "linear"]
+    clearance: ClearanceOptions
+    terrain_smoothing: SmoothingOptions
+    height_map: HeightMapOptions
+
+
+@dataclass(frozen=True)
+class GuessOptions:
+    flight_clearance: float = field(metadata=spec(ge=0.0))
+    dt: float = field(metadata=spec(gt=0.0))
+    turn_rate_fraction: float = field(metadata=spec(gt=0.0, le=1.0))
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    method: str
+    rtol: float
+    atol: float
+    samples_per_interval: int
+
+
+@dataclass(frozen=True)
+class ValidationOptions:
+    method: str
+    rtol: float = field(metadata=spec(gt=0.0))
+    atol: float = field(metadata=spec(gt=0.0))
+    samples_per_interval: int = field(metadata=spec(ge=1))
+    force_tolerance: float = field(metadata=spec(ge=0.0))
+    foot_speed_tolerance: float = field(metadata=spec(ge=0.0))
+    friction_tolerance: float = field(metadata=spec(ge=0.0))
+    contact_height_tolerance: float = field(metadata=spec(ge=0.0))
+    penetration_tolerance: float = field(metadata=spec(ge=0.0))
+    kinematic_tolerance: float = field(metadata=spec(ge=0.0))
+    body_face_samples: int = field(metadata=spec(ge=2))
+    max_com_rmse: float = field(metadata=spec(gt=0.0))
+    max_orientation_error: float = field(metadata=spec(gt=0.0))
+    max_goal_error: float = field(metadata=spec(gt=0.0))
+
+    def simulation(self) -> SimulationOptions:
+        return SimulationOptions(self.method, self.rtol, self.atol, self.samples_per_interval)

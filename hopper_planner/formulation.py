@@ -103,12 +103,14 @@ class Formulation:
     """Builds the NLP of a task. After construction: ``variables``, ``constraints``,
     ``objective`` and ``knots`` (symbolic knot quantities)."""
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, symbolic: str = "SX"):
         self.task = task
         self.phases: PhaseSchedule = task.phases
-        self.variables = Variables()
+        self.sym = {"SX": ca.SX, "MX": ca.MX}[symbolic]
+        self.variables = Variables(kind=self.sym)
         self.constraints = Constraints()
         self._parameters: list[tuple[str, ca.SX, Callable[[Task], np.ndarray]]] = []
+        self._functions: dict[str, ca.Function] = {}
         self.gap_assignments = assign_gaps(task)
         self._declare()
         self._dynamics()
@@ -117,10 +119,30 @@ class Formulation:
         self._task_extras()
         self.objective = self._objective()
 
+    # -- symbolic building blocks, traced once and inlined at every knot ---------------------
+    def _function(self, name: str, builder: Callable, sizes: tuple[int, ...]) -> ca.Function:
+        """An SX Function of column arguments built once; calling it on SX inlines it in C++,
+        which is much faster than re-tracing the Python expression at every knot."""
+        if name not in self._functions:
+            args = [ca.SX.sym(f"a{i}", n) for i, n in enumerate(sizes)]
+            outputs = builder(*args)
+            outputs = list(outputs) if isinstance(outputs, (tuple, list)) else [outputs]
+            self._functions[name] = ca.Function(name, args, outputs)
+        return self._functions[name]
+
+    def _envelope(self, xy, dilation: float):
+        fun = self._function(
+                             "envelope_" + str(int(round(dilation * 1e6))),
+                             lambda p: self.task.terrain.envelope(p, dilation), (2,))
+        return fun(xy)
+
+    def _surface(self, xy):
+        return self._function("surface", self.task.terrain.surface, (2,))(xy)
+
     # -- parameters: what may change between solves of one structure -------------------------
     def _parameter(self, name: str, size: int, value) -> ca.SX:
         """A named NLP parameter (initial state, goal orientation) and how a task fills it."""
-        sym = ca.SX.sym(name, size)
+        sym = self.sym.sym(name, size)
         section, key = ("goal", "orientation") if name == "goal_orientation" else (
             "initial", name.removeprefix("initial_"))
         self._parameters.append((name, sym, lambda task, s=section, k=key:
@@ -210,33 +232,48 @@ class Formulation:
         n_int = self.phases.n_intervals
         c, q, p, f, h = self.com, self.quat, self.foot, self.force, self.dt
         left_f, right_f, left_t, right_t = [], [], [], []
+        impulses = self._function(
+            "interval_impulses",
+            lambda qa, qb, ca_, cb, pa, pb, fa, fb, hk: (
+                *I.force_impulses(fa, fb, hk, split),
+                *I.torque_impulses(qa, qb, ca_, cb, pa, pb, fa, fb, hk, m, g, split)),
+            (4, 4, 3, 3, 3, 3, 3, 3, 1))
+        update = self._function("quaternion_update", lambda qa, qb, b: qb - Q.multiply(
+            qa, Q.cayley(b)), (4, 4, 3))
         for k in range(n_int):
-            fm, fp = I.force_impulses(f[k], f[k + 1], h[k], split)
-            tm, tp = I.torque_impulses(q[k], q[k + 1], c[k], c[k + 1], p[k], p[k + 1], f[k],
-                                       f[k + 1], h[k], m, g, split)
+            fm, fp, tm, tp = impulses(q[k], q[k + 1], c[k], c[k + 1], p[k], p[k + 1], f[k],
+                                      f[k + 1], h[k])
             left_f.append(fm)
             right_f.append(fp)
             left_t.append(tm)
             right_t.append(tp)
-            C.add("quaternion_update", q[k + 1] - Q.multiply(q[k], self.alpha[k]), 0.0, 0.0, k)
+            C.add("quaternion_update", update(q[k], q[k + 1], self.beta[k]), 0.0, 0.0, k)
         # (13): m ċ_0 = p⁺_0
         v0 = self._parameter("initial_velocity", 3, t.initial.velocity)
         C.add("translation_initial", v0 - I.translational_momentum_after(
             m, g, c[0], c[1], h[0], left_f[0]) / m, 0.0, 0.0, 0)
         # (12): p⁻_k = p⁺_k
+        del_translation = self._function(
+            "translation_del", lambda cp, ck, cn, hp, hk, fp, fm: (
+                I.translational_momentum_before(m, g, cp, ck, hp, fp)
+                - I.translational_momentum_after(m, g, ck, cn, hk, fm)) / m,
+            (3, 3, 3, 1, 1, 3, 3))
         for k in range(1, n_int):
-            before = I.translational_momentum_before(m, g, c[k - 1], c[k], h[k - 1], right_f[k - 1])
-            after = I.translational_momentum_after(m, g, c[k], c[k + 1], h[k], left_f[k])
-            C.add("translation", (before - after) / m, 0.0, 0.0, k)
+            C.add("translation", del_translation(c[k - 1], c[k], c[k + 1], h[k - 1], h[k],
+                                                 right_f[k - 1], left_f[k]), 0.0, 0.0, k)
         # (16): I ω_0 + F⁻_0 = P⁺(α_0, h_0)
         w0 = inertia * self._parameter("initial_angular_velocity", 3, t.initial.angular_velocity)
         C.add("rotation_initial", (w0 + left_t[0] - I.body_momentum_after(
             inertia, self.alpha[0], h[0])) / i_max, 0.0, 0.0, 0)
         # (14), corrected: P⁺(α_k) = P⁻(α_{k-1}) + F⁺_{k-1} + F⁻_k
+        del_rotation = self._function(
+            "rotation_del", lambda bp, bk, hp, hk, tp, tm: (
+                I.body_momentum_before(inertia, Q.cayley(bp), hp) + tp
+                - I.body_momentum_after(inertia, Q.cayley(bk), hk) + tm) / i_max,
+            (3, 3, 1, 1, 3, 3))
         for k in range(1, n_int):
-            before = I.body_momentum_before(inertia, self.alpha[k - 1], h[k - 1]) + right_t[k - 1]
-            after = I.body_momentum_after(inertia, self.alpha[k], h[k]) - left_t[k]
-            C.add("rotation", (before - after) / i_max, 0.0, 0.0, k)
+            C.add("rotation", del_rotation(self.beta[k - 1], self.beta[k], h[k - 1], h[k],
+                                           right_t[k - 1], left_t[k]), 0.0, 0.0, k)
         # rotation aliasing (NOTES trap 2): at most max_turn_per_interval per interval
         bound = math.tan(t.schedule.max_turn_per_interval / 4.0) ** 2
         for k, b in enumerate(self.beta):
@@ -248,18 +285,20 @@ class Formulation:
         t, ph, C = self.task, self.phases, self.constraints
         terrain, clearance = t.terrain, t.formulation.clearance
         for i, r in enumerate(self.stance):  # (d) eq. (2) at the landing knots
-            C.add("foot_on_terrain", r[2] - terrain.surface(r[:2]), 0.0, 0.0,
+            C.add("foot_on_terrain", r[2] - self._surface(r[:2]), 0.0, 0.0,
                   ph.contact_phases[i].start)
             # land where the terrain's ρ-neighbourhood is no higher (between-knot clearance)
-            C.add("landing_flatness", terrain.envelope(r[:2], clearance.foot_dilation)
-                  - terrain.surface(r[:2]), -ca.inf, clearance.landing_flatness,
+            C.add("landing_flatness", self._envelope(r[:2], clearance.foot_dilation)
+                  - self._surface(r[:2]), -ca.inf, clearance.landing_flatness,
                   ph.contact_phases[i].start)
         for j, k in enumerate(ph.flight_intervals):  # (e) eq. (3)
             C.add("foot_kinematics", self.foot[k + 1] - self.foot[k]
                   - self.limb_velocity[j] * self.dt[k], 0.0, 0.0, k)
         lower, upper = t.robot.box_lower, t.robot.box_upper
+        relative = self._function("leg_in_body", lambda qk, pk, ck: Q.rotate_inverse(qk, pk - ck),
+                                  (4, 3, 3))
         for k in range(ph.n_knots):  # (h) eq. (6), also at knot 0: the initial foot is free
-            C.add("kinematic_box", Q.rotate_inverse(self.quat[k], self.foot[k] - self.com[k]),
+            C.add("kinematic_box", relative(self.quat[k], self.foot[k], self.com[k]),
                   lower, upper, k)
 
     # -- (g) and between-knot clearance ------------------------------------------------------
@@ -272,7 +311,7 @@ class Formulation:
         fractions = [j / m for j in range(1, m)]
 
         def foot_clear(point, knot):
-            C.add("foot_clearance", point[2] - terrain.envelope(point[:2], rho_f),
+            C.add("foot_clearance", point[2] - self._envelope(point[:2], rho_f),
                   opt.foot_margin, ca.inf, knot)
 
         for k in ph.flight_set:  # (g) eq. (5) at flight knots, against the envelope
@@ -289,7 +328,7 @@ class Formulation:
 
         def body_clear(point, knot):
             C.add("body_clearance", point[2] - radius
-                  - terrain.envelope(point[:2], radius + rho_b), opt.body_margin, ca.inf, knot)
+                  - self._envelope(point[:2], radius + rho_b), opt.body_margin, ca.inf, knot)
 
         for k in range(1, ph.n_knots):
             body_clear(self.com[k], k)
@@ -333,7 +372,7 @@ class Formulation:
     def _objective(self):
         t, ph = self.task, self.phases
         w = t.cost
-        total = ca.SX(0.0)
+        total = self.sym(0.0)
         if w.force > 0.0:
             weight = t.robot.weight
             for k in range(ph.n_knots):

@@ -23,15 +23,16 @@ class VariableBlock:
 class Variables:
     """Decision variables x with their bounds."""
 
-    symbols: list[ca.SX] = field(default_factory=list)
+    kind: Any = ca.SX  # ca.SX or ca.MX
+    symbols: list[Any] = field(default_factory=list)
     lower: list[np.ndarray] = field(default_factory=list)
     upper: list[np.ndarray] = field(default_factory=list)
     blocks: dict[str, VariableBlock] = field(default_factory=dict)
     size: int = 0
 
-    def add(self, name: str, rows: int, cols: int, lower: Any, upper: Any) -> list[ca.SX]:
-        """A block of `rows` variables of dimension `cols`; returns one SX column per row."""
-        sym = ca.SX.sym(name, cols, rows)
+    def add(self, name: str, rows: int, cols: int, lower: Any, upper: Any) -> list[Any]:
+        """A block of `rows` variables of dimension `cols`; returns one column per row."""
+        sym = self.kind.sym(name, cols, rows)
         self.symbols.append(ca.vec(sym))
         shape = (cols, rows)
         self.lower.append(np.broadcast_to(np.asarray(lower, float).reshape(-1, 1) if np.ndim(lower)
@@ -59,7 +60,7 @@ class Variables:
         self.lower[index][row * cols:(row + 1) * cols] = lower
         self.upper[index][row * cols:(row + 1) * cols] = upper
 
-    def vector(self) -> ca.SX:
+    def vector(self) -> Any:
         return ca.vertcat(*self.symbols)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +78,7 @@ class Constraints:
     """Constraint expressions g(x) with lower and upper bounds; every row has a group name
     and the knot (or interval) it belongs to."""
 
-    exprs: list[ca.SX] = field(default_factory=list)
+    exprs: list[Any] = field(default_factory=list)
     lower: list[float] = field(default_factory=list)
     upper: list[float] = field(default_factory=list)
     row_group: list[str] = field(default_factory=list)
@@ -88,7 +89,7 @@ class Constraints:
         return len(self.lower)
 
     def add(self, name: str, expr: Any, lower: Any, upper: Any, knot: Optional[int] = None) -> None:
-        expr = ca.vec(expr if isinstance(expr, ca.SX) else ca.SX(expr))
+        expr = ca.vec(expr if isinstance(expr, (ca.SX, ca.MX)) else ca.SX(expr))
         n = expr.shape[0]
         self.exprs.append(expr)
         self.lower.extend(np.broadcast_to(np.asarray(lower, float), (n,)).tolist())
@@ -96,7 +97,7 @@ class Constraints:
         self.row_group.extend([name] * n)
         self.row_knot.extend([knot] * n)
 
-    def vector(self) -> ca.SX:
+    def vector(self) -> Any:
         return ca.vertcat(*self.exprs) if self.exprs else ca.SX(0, 1)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,129 @@
+"""Command line: ``hopper-plan TASK [--out plan.json] [--validate] [--plot DIR]`` and
+``hopper-validate PLAN.json [--task TASK]``.
+
+TASK is a shipped task name (obstacle, gap, somersault) or a path to a task file. Errors in the
+input print one line naming the key and exit with status 2; a failed solve exits with 1.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from hopper_planner import resources
+from hopper_planner.errors import HopperPlannerError
+from hopper_planner.plan import Plan, load_plan
+from hopper_planner.planner import Planner
+from hopper_planner.task import Task, load_task
+from hopper_planner.validation import Verdict, validate
+
+
+def summary(task: Task, plan: Plan) -> str:
+    """A one-screen description of a plan."""
+    ph = task.phases
+    s = plan.solver
+    lines = [
+        f"task {task.name}: {task.schedule.steps} steps x {task.schedule.knots_per_phase} knots "
+        f"per phase ({plan.n_knots} knots), {s.n_variables} variables, {s.n_constraints} constraints",
+        f"solver {s.summary()}",
+        f"  {s.message}",
+        f"duration {plan.t[-1]:.3f} s; phases: " + " | ".join(
+            f"{'C' if p.kind == 'contact' else 'F'}{p.index} {plan.t[p.end] - plan.t[p.start]:.3f} s"
+            for p in ph.phases),
+        "contact locations: " + "  ".join(
+            f"({plan.foot[p.start][0]:.3f}, {plan.foot[p.start][1]:.3f}, {plan.foot[p.start][2]:.3f})"
+            for p in ph.contact_phases),
+    ]
+    clearance = plan.foot[:, 2] - task.terrain.height(plan.foot[:, :2])
+    lines.append(f"peak force {np.linalg.norm(plan.force, axis=1).max():.0f} N "
+                 f"({np.linalg.norm(plan.force, axis=1).max() / task.robot.weight:.2f} m g); "
+                 f"CoM z in [{plan.com[:, 2].min():.3f}, {plan.com[:, 2].max():.3f}] m; "
+                 f"highest foot clearance {clearance.max():.3f} m")
+    lines.append(f"final CoM ({plan.com[-1][0]:.3f}, {plan.com[-1][1]:.3f}, {plan.com[-1][2]:.3f}), "
+                 f"goal ({task.goal.com[0]:.3f}, {task.goal.com[1]:.3f}, {task.goal.com[2]:.3f})")
+    return "\n".join(lines)
+
+
+def validation_table(task_name: str, verdict: Verdict) -> str:
+    """Our validation metrics beside the paper's (when the paper has the case)."""
+    paper = (resources.load_yaml(resources.config_dir() / "paper_results.yaml") or {}).get(task_name)
+    m = verdict.metrics
+    rows = [("", "ours (forces at foot)", "ours (torques replayed)", "paper")]
+
+    def vec(v) -> str:
+        return "[" + ", ".join(f"{x:.3g}" for x in v) + "]"
+
+    rows.append(("CoM RMSE (m)", vec(m.com_rmse), vec(m.replay_com_rmse),
+                 vec(paper["com_rmse"]) if paper else "-"))
+    rows.append(("max theta (rad)", f"{m.max_orientation_error:.4f}",
+                 f"{m.replay_max_orientation_error:.4f}", f"{paper['theta']:.4f}" if paper else "-"))
+    rows.append(("goal error (m)", f"{m.goal_error:.3g}", "", "-"))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    table = "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows)
+    checks = "\n".join(f"  {'ok  ' if c.passed else 'FAIL'} {c.name}: {c.message}"
+                       for c in verdict.checks)
+    return f"validation: {verdict.summary().splitlines()[0]}\n{table}\nchecks:\n{checks}"
+
+
+def _fail(prog: str, message: str, code: int) -> int:
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return code
+
+
+def plan_main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="hopper-plan", description=__doc__.splitlines()[0])
+    parser.add_argument("task", help="shipped task name (%s) or a task file" %
+                        ", ".join(resources.task_names()))
+    parser.add_argument("--out", type=Path, help="write the plan as JSON here")
+    parser.add_argument("--validate", action="store_true",
+                        help="re-integrate the plan and compare with the paper")
+    parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    args = parser.parse_args(argv)
+    try:
+        task = load_task(args.task)
+        plan = Planner(cache_size=1).plan(task)
+    except HopperPlannerError as error:
+        return _fail(parser.prog, str(error), 2)
+    print(summary(task, plan))
+    if args.out:
+        plan.save(args.out)
+        print(f"plan written to {args.out}")
+    if not plan.solver.success:
+        return _fail(parser.prog, f"no feasible plan: {plan.solver.message}", 1)
+    verdict = None
+    if args.validate or args.plot:
+        verdict = validate(task, plan, task.validation)
+    if args.validate:
+        print(validation_table(task.name, verdict))
+    if args.plot:
+        from hopper_planner.figures import write_all
+
+        for path in write_all(task, plan, verdict.simulated, args.plot):
+            print(f"figure {path}")
+    return 0 if verdict is None or verdict.feasible or not args.validate else 1
+
+
+def validate_main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="hopper-validate",
+                                     description="Re-integrate a plan JSON and check it.")
+    parser.add_argument("plan", type=Path)
+    parser.add_argument("--task", help="task the plan was made for (default: the plan's 'task')")
+    args = parser.parse_args(argv)
+    try:
+        plan = load_plan(args.plan)
+        task = load_task(args.task or plan.task)
+        if plan.n_knots != task.phases.n_knots:
+            raise HopperPlannerError(f"the plan has {plan.n_knots} knots but task {task.name} "
+                                     f"has {task.phases.n_knots}")
+        verdict = validate(task, plan, task.validation)
+    except HopperPlannerError as error:
+        return _fail(parser.prog, str(error), 2)
+    print(validation_table(task.name, verdict))
+    return 0 if verdict.feasible else 1
+
+
+if __name__ == "__main__":
+    sys.exit(plan_main())

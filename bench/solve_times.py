@@ -1,0 +1,69 @@
+"""Benchmark: build and solve times of the shipped tasks (not a test; prints a table, writes JSON).
+
+    .venv/bin/python bench/solve_times.py [--repeats 10] [--out bench/solve_times.json]
+
+Build = formulation + CasADi/IPOPT set-up (once per problem structure); solve = one IPOPT run
+from the automatic initial guess on the compiled problem, repeated.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import casadi
+
+from hopper_planner import resources
+from hopper_planner.planner import Planner
+from hopper_planner.task import load_task
+
+
+def bench_task(name: str, repeats: int) -> dict:
+    task = load_task(name)
+    planner = Planner(cache_size=1)
+    start = time.perf_counter()
+    first = planner.plan(task)
+    first_wall = time.perf_counter() - start
+    solves, iterations = [], []
+    for _ in range(repeats):
+        plan = planner.plan(task)
+        if not plan.solver.success:
+            raise SystemExit(f"{name}: solve failed: {plan.solver.message}")
+        solves.append(plan.solver.solve_time_s)
+        iterations.append(plan.solver.iterations)
+    return {
+        "task": name, "variables": first.solver.n_variables,
+        "constraints": first.solver.n_constraints, "iterations": statistics.median(iterations),
+        "build_time_s": first.solver.build_time_s, "first_plan_wall_s": first_wall,
+        "median_solve_time_s": statistics.median(solves), "min_solve_time_s": min(solves),
+        "max_solve_time_s": max(solves), "repeats": repeats,
+        "max_violation": first.solver.max_violation, "success": first.solver.success,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--out", type=Path, default=Path(__file__).with_name("solve_times.json"))
+    parser.add_argument("tasks", nargs="*", default=resources.task_names())
+    args = parser.parse_args()
+    rows = [bench_task(name, args.repeats) for name in args.tasks]
+    header = (f"{'task':12s} {'vars':>6s} {'cons':>6s} {'iter':>5s} {'build s':>8s} "
+              f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s}")
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(f"{r['task']:12s} {r['variables']:6d} {r['constraints']:6d} {r['iterations']:5.0f} "
+              f"{r['build_time_s']:8.3f} {r['median_solve_time_s']:15.3f} "
+              f"{r['min_solve_time_s']:7.3f} {r['max_solve_time_s']:7.3f} {r['max_violation']:9.2e}")
+    meta = {"python": platform.python_version(), "casadi": casadi.__version__,
+            "machine": platform.machine(), "processor_count": __import__("os").cpu_count()}
+    args.out.write_text(json.dumps({"meta": meta, "results": rows}, indent=1))
+    print(f"written {args.out}")
+
+
+if __name__ == "__main__":
+    main()

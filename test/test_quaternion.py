@@ -1,0 +1,61 @@
+"""Lie-group helpers: the Cayley map (eq. 15) and quaternion algebra."""
+import numpy as np
+import pytest
+
+from hopper_planner import quaternion as Q
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(7)
+
+
+def test_cayley_gives_unit_quaternions_to_machine_precision(rng):
+    beta = rng.normal(scale=3.0, size=(10000, 3)) * rng.uniform(0, 10, size=(10000, 1))
+    alpha = Q.cayley(beta)
+    assert np.max(np.abs(np.linalg.norm(alpha, axis=1) - 1.0)) < 4 * np.finfo(float).eps
+
+
+def test_cayley_turn_angle_is_four_arctan_of_beta_norm(rng):
+    beta = rng.normal(size=(500, 3))
+    angle = Q.rotation_angle(Q.cayley(beta))
+    expected = 4.0 * np.arctan(np.linalg.norm(beta, axis=1))
+    expected = np.where(expected > np.pi, 2 * np.pi - expected, expected)
+    assert np.allclose(angle, expected, atol=1e-12)
+
+
+def test_cayley_inverse_round_trip(rng):
+    beta = rng.normal(scale=0.5, size=(1000, 3))
+    assert np.allclose(Q.cayley_inverse(Q.cayley(beta)), beta, atol=1e-12)
+
+
+def test_rotation_matrix_is_orthonormal_and_matches_rotate(rng):
+    q = Q.normalize(rng.normal(size=(100, 4)))
+    R = Q.rotation_matrix(q)
+    assert np.allclose(R @ np.swapaxes(R, 1, 2), np.eye(3), atol=1e-12)
+    assert np.allclose(np.linalg.det(R), 1.0)
+    v = rng.normal(size=(100, 3))
+    assert np.allclose(np.einsum("nij,nj->ni", R, v), Q.rotate(q, v))
+    assert np.allclose(Q.rotate_inverse(q, Q.rotate(q, v)), v)
+
+
+def test_product_composes_rotations(rng):
+    p, q = Q.normalize(rng.normal(size=(2, 50, 4)))
+    assert np.allclose(Q.rotation_matrix(Q.multiply(p, q)),
+                       Q.rotation_matrix(p) @ Q.rotation_matrix(q))
+
+
+def test_angle_between_is_eq17_and_sign_blind(rng):
+    q = Q.normalize(rng.normal(size=(20, 4)))
+    turn = Q.from_axis_angle([0.0, 0.0, 1.0], 0.3)
+    assert np.allclose(Q.angle_between(q, Q.multiply(q, turn)), 0.3)
+    assert np.allclose(Q.angle_between(q, -q), 0.0, atol=1e-7)
+
+
+def test_slerp_ends_and_midpoint(rng):
+    a = Q.normalize(rng.normal(size=4))
+    b = Q.multiply(a, Q.from_axis_angle([1.0, 2.0, 0.5], 1.2))
+    path = Q.slerp(a, b, np.array([0.0, 0.5, 1.0]))
+    assert np.allclose(Q.angle_between(path[0], a), 0, atol=1e-7)
+    assert np.allclose(Q.angle_between(path[2], b), 0, atol=1e-7)
+    assert np.isclose(Q.angle_between(path[1], a), 0.6)

@@ -1,0 +1,135 @@
+"""Terrain faces: smooth surface, conservative clearance envelope, gridded maps, bad maps."""
+import numpy as np
+import pytest
+
+from hopper_planner.errors import TerrainError
+from hopper_planner.terrain import Block, FeatureTerrain, Gap, GridTerrain, Ridge
+from hopper_planner.terrain import smooth
+from hopper_planner.terrain.features import SmoothingOptions
+from hopper_planner.terrain.grid import GridOptions
+
+SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=20.0)
+GRID = GridOptions(max_cells=22500, max_unknown_fraction=0.5, max_input_cells=4_000_000)
+
+
+@pytest.mark.parametrize("width", [1e-4, 1e-2, 0.04])
+def test_smooth_hinges_bracket_the_hinge_and_meet_it_far_away(width):
+    x = np.linspace(-2.0, 2.0, 200001)
+    hinge = np.maximum(0.0, x)
+    assert np.all(smooth.hinge_lower(x, width) <= hinge + 1e-15)
+    assert np.all(smooth.hinge_upper(x, width) >= hinge - 1e-15)
+    far = np.abs(x) > 40 * width
+    assert np.max(np.abs(smooth.hinge_upper(x, width) - hinge)[far]) < 1e-12
+    assert np.max(np.abs(smooth.hinge_lower(x, width) - hinge)[far]) < 1e-8
+
+
+def _dilated_sharp(terrain, points, dilation, n=81):
+    """Brute-force max of the sharp terrain over a disk of radius `dilation`."""
+    r = np.linspace(-dilation, dilation, n)
+    dx, dy = np.meshgrid(r, r)
+    inside = dx ** 2 + dy ** 2 <= dilation ** 2 + 1e-12
+    offsets = np.stack([dx[inside], dy[inside]], -1)
+    return np.max(terrain.height(points[:, None, :] + offsets[None, :, :]), axis=1)
+
+
+FEATURES = [
+    [Ridge("ridge", "y", 0.0, 0.2, 0.55)],
+    [Gap("gap", "y", -0.5, 0.5, 3.0)],
+    [Block("block", "x", 0.2, 0.6, 0.3)],
+    [Ridge("ridge", "y", -0.8, 0.4, 0.2), Gap("gap", "y", 0.1, 0.6, 1.0),
+     Block("block", "x", -0.3, 0.3, 0.15)],
+]
+
+
+@pytest.mark.parametrize("features", FEATURES)
+@pytest.mark.parametrize("dilation", [0.04, 0.1, 0.45])
+def test_feature_envelope_never_below_dilated_sharp_terrain(features, dilation):
+    terrain = FeatureTerrain(0.0, features, SMOOTHING)
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.uniform(-1.2, 1.2, 3000), rng.uniform(-1.5, 1.5, 3000)])
+    envelope = terrain.numeric("envelope", points, dilation)
+    assert np.all(envelope >= _dilated_sharp(terrain, points, dilation) - 1e-9)
+
+
+def test_feature_surface_is_the_terrain_away_from_kinks():
+    terrain = FeatureTerrain(0.25, FEATURES[3], SMOOTHING)
+    y = np.linspace(-1.5, 1.5, 3001)
+    points = np.column_stack([np.full_like(y, 0.9), y])
+    kinks = np.array([-1.0, -0.8, -0.6, 0.1, 0.6])
+    far = np.min(np.abs(y[:, None] - kinks[None, :]), axis=1) > 0.1
+    assert np.max(np.abs(terrain.numeric("surface", points) - terrain.height(points))[far]) < 1e-9
+
+
+def test_ridge_profile_is_the_paper_triangle():
+    terrain = FeatureTerrain(0.0, FEATURES[0], SMOOTHING)
+    pts = np.array([[0.0, 0.0], [0.0, 0.05], [0.0, 0.1], [0.0, 0.3]])
+    assert np.allclose(terrain.height(pts), [0.55, 0.275, 0.0, 0.0])
+
+
+def _rough_grid(seed=1, shape=(60, 80), res=0.05):
+    rng = np.random.default_rng(seed)
+    heights = np.cumsum(np.cumsum(rng.normal(scale=0.01, size=shape), 0), 1) * 0.2
+    heights[20:30, 30:50] += 0.4  # a box-shaped obstacle with vertical walls
+    return GridTerrain(heights, res, (-2.0, -1.5), GRID)
+
+
+@pytest.mark.parametrize("dilation", [0.04, 0.15])
+def test_grid_envelope_never_below_dilated_bilinear_terrain(dilation):
+    terrain = _rough_grid()
+    x0, x1, y0, y1 = terrain.spline_extent()
+    rng = np.random.default_rng(2)
+    points = np.column_stack([rng.uniform(x0, x1, 2000), rng.uniform(y0, y1, 2000)])
+    envelope = terrain.envelope(points, dilation)
+    assert np.all(envelope >= _dilated_sharp(terrain, points, dilation, n=41) - 1e-9)
+
+
+def test_grid_surface_is_exact_on_flat_ground_and_smooth_elsewhere():
+    heights = np.zeros((40, 40))
+    heights[:, 25:] = 0.3  # a step
+    terrain = GridTerrain(heights, 0.05, (0.0, 0.0), GRID)
+    flat = np.column_stack([np.linspace(0.3, 0.9, 50), np.full(50, 1.0)])
+    assert np.max(np.abs(terrain.surface(flat))) < 1e-12
+    top = np.column_stack([np.linspace(1.5, 1.7, 20), np.full(20, 1.0)])
+    assert np.allclose(terrain.surface(top), 0.3, atol=1e-12)
+    ramp = terrain.surface(np.column_stack([np.linspace(1.1, 1.4, 200), np.full(200, 1.0)]))
+    assert np.all(np.diff(ramp) >= -1e-12)  # no ringing: the smoothing spline is monotone here
+
+
+def test_grid_unknown_cells_filled_from_neighbours():
+    heights = np.full((20, 20), 0.1)
+    heights[5:8, 5:8] = np.nan
+    terrain = GridTerrain(heights, 0.1, (0.0, 0.0), GRID)
+    assert np.allclose(terrain.height(np.array([[0.6, 0.6]])), 0.1)
+    assert terrain.unknown_fraction == pytest.approx(9 / 400)
+
+
+@pytest.mark.parametrize("heights, message", [
+    (np.zeros((0, 0)), "at least 4 x 4"),
+    (np.zeros((3, 50)), "at least 4 x 4"),
+    (np.full((10, 10), np.nan), "no known cell"),
+    (np.where(np.arange(100).reshape(10, 10) % 3 == 0, 0.0, np.nan), "unknown"),
+])
+def test_bad_grids_are_rejected_with_a_reason(heights, message):
+    with pytest.raises(TerrainError, match=message):
+        GridTerrain(heights, 0.1, (0.0, 0.0), GRID)
+
+
+def test_oversized_grid_rejected_and_large_grid_reduced():
+    small = GridOptions(max_cells=400, max_unknown_fraction=0.5, max_input_cells=10_000)
+    with pytest.raises(TerrainError, match="limit"):
+        GridTerrain(np.zeros((101, 100)), 0.01, (0.0, 0.0), small)
+    terrain = GridTerrain(np.zeros((90, 90)), 0.01, (0.0, 0.0), small)
+    assert terrain._factor() == 5  # 8100 cells block-reduced to at most 400 coefficients
+    assert np.allclose(terrain.envelope(np.array([[0.4, 0.4]]), 0.05), 0.0)
+
+
+def test_normal_frame_of_a_slope():
+    import casadi as ca
+
+    heights = np.tile(np.arange(30) * 0.05 * 0.5, (30, 1))  # z = 0.5 x
+    terrain = GridTerrain(heights, 0.05, (0.0, 0.0), GRID)
+    n, t1, t2 = terrain.normal_frame(ca.DM([0.7, 0.7]))
+    n, t1, t2 = (np.asarray(v).ravel() for v in (n, t1, t2))
+    assert np.allclose(n, np.array([-0.5, 0.0, 1.0]) / np.sqrt(1.25), atol=1e-9)
+    assert np.allclose([n @ t1, n @ t2, t1 @ t2], 0.0, atol=1e-12)
+    assert np.allclose([np.linalg.norm(t1), np.linalg.norm(t2)], 1.0)

@@ -158,14 +158,21 @@ class Task:
         return dataclasses.replace(self, **changes)
 
 
-def task_from_dict(data: Any, name: str = "task") -> Task:
-    """Parse a task dictionary (merged over the defaults) and check it; raises TaskError."""
+def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = None) -> Task:
+    """Parse a task dictionary (merged over the defaults) and check it; raises TaskError.
+
+    With `terrain` given (a height map, or a terrain object to reuse across tasks so that the
+    compiled NLP can be reused), the ``terrain`` section is not needed and not used.
+    """
     if not isinstance(data, dict):
         raise TaskError("(top level)", f"a task must be a mapping of sections, got {type(data).__name__}")
     merged = merge(resources.defaults(), data)
     merged.setdefault("name", name)
+    if terrain is not None:
+        merged["terrain"] = {"ground_height": 0.0, "features": []}
     parsed: TaskFile = parse(TaskFile, merged)
-    terrain = feature_terrain(parsed.terrain, parsed.formulation.terrain_smoothing, "terrain")
+    if terrain is None:
+        terrain = feature_terrain(parsed.terrain, parsed.formulation.terrain_smoothing, "terrain")
     fields = {f.name: getattr(parsed, f.name) for f in dataclasses.fields(TaskFile)}
     fields["terrain"] = terrain
     task = Task(**fields)

@@ -1,0 +1,73 @@
+# Parameters of planner_node (and, under simulator_node, of the simulator), with their defaults.
+# Use as a ROS 2 parameters file: ros2 run hopper_planner planner_node --ros-args --params-file
+# this.yaml. Every key is declared with a descriptor; invalid values are rejected with a reason.
+planner_node:
+  ros__parameters:
+    frame_id: map                       # the planning frame; inputs in another frame are refused
+    default_task: obstacle              # shipped task name or task file: terrain used without a
+                                        # height map, plus formulation/guess/validation settings
+    use_goal_orientation: false         # true: the final orientation equals the goal pose's
+    quaternion_tolerance: 0.01          # |norm - 1| allowed in goal / odometry quaternions
+    cache_size: 4                       # compiled NLPs kept (one per terrain and structure)
+    height_map:
+      max_input_cells: 1000000          # larger clouds are refused outright
+      crop_margin: 1.5                  # m: maps are cropped to start/goal box plus this
+      crop_quantum: 0.5                 # m: crop windows snap to this grid, so nearby goals share one NLP
+    markers:
+      snapshots: 10                     # body boxes drawn along the plan
+      force_scale: 0.0002               # m per N for force arrows
+      max_terrain_points: 10000
+    robot:                              # Table I (see config/defaults.yaml)
+      body_size: [0.3, 0.3, 0.55]
+      mass: 80.0
+      inertia: [2.6167, 2.6167, 1.2]
+      friction_coefficient: 0.7
+      nominal_height: 1.1
+      kinematic_box_size: [0.6, 0.6, 0.2]
+      force_gain_max: 2.5
+      gravity: 9.81
+    schedule:
+      steps: 3
+      knots_per_phase: 10
+      dt_min: 0.02
+      dt_max: 0.08
+      max_turn_per_interval: 0.6
+    solver:
+      constraint_tolerance: 5.0e-5
+      max_iterations: 3000
+      max_wall_time: 20.0
+      print_level: 0
+    cost:
+      force: 0.0
+      limb_velocity: 0.0
+    initial:                            # start state used until an Odometry arrives on odom
+      com: [0.0, -1.4, 1.1]
+      velocity: [0.0, 0.0, 0.0]
+      orientation: [0.70710678, 0.0, 0.0, 0.70710678]   # w, x, y, z
+      angular_velocity: [0.0, 0.0, 0.0]                 # body frame
+
+simulator_node:
+  ros__parameters:
+    frame_id: map
+    default_task: obstacle              # robot model, terrain and validation tolerances
+    plan_topic: /planner_node/plan
+    forces_topic: /planner_node/contact_forces
+    contact_speed: 1.0e-6               # m/s: the foot is in contact where it does not move
+    robot:
+      body_size: [0.3, 0.3, 0.55]
+      mass: 80.0
+      inertia: [2.6167, 2.6167, 1.2]
+      friction_coefficient: 0.7
+      nominal_height: 1.1
+      kinematic_box_size: [0.6, 0.6, 0.2]
+      force_gain_max: 2.5
+      gravity: 9.81
+
+hopper_demo:                            # the main job (hopper-demo): scenario the publisher sends
+  ros__parameters:
+    task: obstacle                      # its terrain is sent as a height map, its goal as a goal pose
+    map_resolution: 0.02
+    map_x: [-0.6, 0.6]                  # extent of the published height map
+    map_y: [-2.2, 1.7]
+    timeout: 120.0                      # s to wait for the verdict
+    figures: out/demo                   # where the PNG figures go ("" for none)

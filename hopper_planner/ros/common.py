@@ -1,0 +1,163 @@
+"""What both nodes share: parameters from config/planner.yaml, QoS, frames, height maps."""
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Any, Callable, Optional
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from hopper_planner import resources
+from hopper_planner.errors import HopperPlannerError
+from hopper_planner.ros.conversions import HeightGrid
+from hopper_planner.schema import merge
+from hopper_planner.terrain import GridTerrain, Terrain
+from hopper_planner.terrain.grid import GridOptions
+
+DESCRIPTIONS = {
+    "frame_id": "planning frame; height maps, goals and odometry must use it",
+    "default_task": "shipped task name or task file giving the terrain used without a height "
+                    "map and the formulation, guess and validation settings",
+    "use_goal_orientation": "constrain the final orientation to the goal pose's orientation",
+    "quaternion_tolerance": "largest |norm - 1| accepted in goal and odometry quaternions",
+    "cache_size": "compiled NLPs kept in memory (one per terrain and problem structure)",
+    "robot": "rigid-body model (Table I of the paper)",
+    "schedule": "phase schedule: steps = contact phases, knots_per_phase, dt bounds",
+    "solver": "IPOPT options: tolerance, iteration and wall-time limits",
+    "cost": "objective weights (0 = feasibility problem)",
+    "initial": "start state used until an Odometry message arrives",
+    "height_map": "limits and cropping of incoming height maps",
+    "markers": "RViz marker appearance",
+    "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
+    "forces_topic": "topic of the planner's contact-force JointTrajectory",
+    "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
+}
+TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial")
+
+
+def latched(depth: int = 1) -> QoSProfile:
+    """Reliable + transient local: late subscribers get the last message(s)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _flatten(data: dict, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def config_defaults(node_name: str) -> dict[str, Any]:
+    """Dotted parameter names and defaults of `node_name` in config/planner.yaml."""
+    data = resources.load_yaml(resources.config_dir() / "planner.yaml")
+    return _flatten(data[node_name]["ros__parameters"])
+
+
+def declare_from_config(node: Node, node_name: str) -> None:
+    for name, value in config_defaults(node_name).items():
+        section = name.split(".")[0]
+        node.declare_parameter(name, value, ParameterDescriptor(
+            name=name, description=DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, ""))))
+
+
+def parameter_values(node: Node, node_name: str, changes: Optional[list] = None) -> dict[str, Any]:
+    """Current parameter values (with pending `changes` applied), dotted names."""
+    values = {name: node.get_parameter(name).value for name in config_defaults(node_name)}
+    for parameter in changes or []:
+        values[parameter.name] = parameter.value
+    return {k: (list(v) if isinstance(v, (tuple, list)) or hasattr(v, "tolist") else v)
+            for k, v in values.items()}
+
+
+def nested(values: dict[str, Any], sections: tuple[str, ...]) -> dict[str, Any]:
+    """{'robot.mass': 80} -> {'robot': {'mass': 80}} for the given top-level sections."""
+    out: dict[str, Any] = {}
+    for name, value in values.items():
+        parts = name.split(".")
+        if parts[0] not in sections:
+            continue
+        node = out
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = list(value) if isinstance(value, (list, tuple)) else value
+    return out
+
+
+def validating_callback(apply: Callable[[dict[str, Any]], None], node: Node,
+                        node_name: str) -> Callable[[list], SetParametersResult]:
+    """A parameter callback that builds the new settings first and refuses them with the
+    reason when they are invalid; side effects happen only after validation."""
+    def callback(changes: list) -> SetParametersResult:
+        try:
+            apply(parameter_values(node, node_name, changes))
+        except (HopperPlannerError, ValueError, KeyError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+    return callback
+
+
+def base_task_data(default_task: str) -> dict[str, Any]:
+    """The default task file as a dictionary (the base every request is merged onto)."""
+    path = resources.task_path(default_task)
+    if not path.is_file():
+        raise HopperPlannerError(f"default_task: no task file {str(path)!r} (shipped: "
+                                 f"{', '.join(resources.task_names())})")
+    data = resources.load_yaml(path)
+    if not isinstance(data, dict):
+        raise HopperPlannerError(f"default_task: {path} is not a mapping")
+    return data
+
+
+def task_data(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """The base task with the node's robot/schedule/solver/cost/initial parameters applied."""
+    return merge(base, nested(values, TASK_SECTIONS))
+
+
+def check_frame(frame: str, expected: str, what: str) -> Optional[str]:
+    """None if `frame` is the planning frame, else the reason it is refused."""
+    if frame != expected:
+        return f"{what} is in frame '{frame}', but the planner plans in '{expected}'"
+    return None
+
+
+def crop_grid(grid: HeightGrid, points_xy: np.ndarray, margin: float, quantum: float) -> HeightGrid:
+    """The part of `grid` covering the points' bounding box plus margin, snapped outward to
+    `quantum` so that nearby requests crop the same window."""
+    lo = np.floor((points_xy.min(axis=0) - margin) / quantum) * quantum
+    hi = np.ceil((points_xy.max(axis=0) + margin) / quantum) * quantum
+    rows, cols = grid.heights.shape
+    res = grid.resolution
+    c0 = int(np.clip(np.floor((lo[0] - grid.origin[0]) / res), 0, cols - 1))
+    c1 = int(np.clip(np.ceil((hi[0] - grid.origin[0]) / res), 0, cols - 1))
+    r0 = int(np.clip(np.floor((lo[1] - grid.origin[1]) / res), 0, rows - 1))
+    r1 = int(np.clip(np.ceil((hi[1] - grid.origin[1]) / res), 0, rows - 1))
+    return HeightGrid(heights=grid.heights[r0:r1 + 1, c0:c1 + 1], resolution=res,
+                      origin=(grid.origin[0] + c0 * res, grid.origin[1] + r0 * res))
+
+
+class TerrainCache:
+    """Terrains built from height maps, reused while the map and crop window are unchanged
+    (the compiled NLP is cached per terrain object)."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self._items: "OrderedDict[tuple, Terrain]" = OrderedDict()
+
+    def get(self, version: int, grid: HeightGrid, options: GridOptions) -> Terrain:
+        key = (version, grid.origin, grid.heights.shape)
+        if key in self._items:
+            self._items.move_to_end(key)
+            return self._items[key]
+        terrain = GridTerrain(grid.heights, grid.resolution, grid.origin, options)
+        self._items[key] = terrain
+        while len(self._items) > self.size:
+            self._items.popitem(last=False)
+        return terrain

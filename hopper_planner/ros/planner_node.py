@@ -1,0 +1,281 @@
+"""planner_node: height map + goal (+ odometry) in, plan / forces / paths / markers / status out.
+
+The node converts messages and schedules work; planning happens in the core, on one worker
+thread, latest request first. See msg_docs/planner_node.md for the topics.
+"""
+from __future__ import annotations
+
+import threading
+import traceback
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from hopper_planner.errors import HopperPlannerError
+from hopper_planner.plan import Plan
+from hopper_planner.planner import Planner
+from hopper_planner.ros import common
+from hopper_planner.ros import conversions as conv
+from hopper_planner.ros.worker import LatestWorker, Request
+from hopper_planner.task import Task, task_from_dict
+from hopper_planner.terrain import Terrain
+
+NODE = "planner_node"
+STATUS_NAME = "hopper_planner: plan"
+
+
+@dataclass
+class Settings:
+    """Validated parameters; replaced as a whole when parameters change."""
+
+    values: dict[str, Any]
+    base: dict[str, Any]           # default task merged with the task-section parameters
+    default_terrain: Terrain
+    trial: Task                    # the default task itself, parsed (proves the settings valid)
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+
+def load_settings(values: dict[str, Any]) -> Settings:
+    """Validate parameter values by building the default task with them; raises on error."""
+    if not values["frame_id"]:
+        raise HopperPlannerError("frame_id: must not be empty")
+    for name in ("quaternion_tolerance", "height_map.crop_margin", "height_map.crop_quantum",
+                 "markers.force_scale"):
+        if not values[name] > 0:
+            raise HopperPlannerError(f"{name}: must be > 0")
+    for name in ("cache_size", "height_map.max_input_cells", "markers.snapshots",
+                 "markers.max_terrain_points"):
+        if not values[name] >= 1:
+            raise HopperPlannerError(f"{name}: must be >= 1")
+    base = common.task_data(common.base_task_data(values["default_task"]), values)
+    trial = task_from_dict(base, name="default")
+    return Settings(values=values, base=base, default_terrain=trial.terrain, trial=trial)
+
+
+@dataclass
+class Inputs:
+    """What a request plans with: a snapshot of the node's latest inputs."""
+
+    settings: Settings
+    goal: np.ndarray                 # (3,)
+    goal_orientation: np.ndarray     # (4,)
+    grid: Optional[conv.HeightGrid]
+    grid_version: int
+    start: Optional[conv.StartState]
+
+
+class PlannerNode(Node):
+    def __init__(self, **kwargs: Any):
+        super().__init__(NODE, **kwargs)
+        common.declare_from_config(self, NODE)
+        self._settings = load_settings(common.parameter_values(self, NODE))
+        self.add_on_set_parameters_callback(common.validating_callback(
+            self._apply_settings, self, NODE))
+        self._lock = threading.Lock()
+        self._planner = Planner(cache_size=self._settings["cache_size"])
+        self._terrains = common.TerrainCache(self._settings["cache_size"])
+        self._grid: Optional[conv.HeightGrid] = None
+        self._grid_version = 0
+        self._start: Optional[conv.StartState] = None
+        latched = common.latched()
+        self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
+        self._pub_forces = self.create_publisher(JointTrajectory, "~/contact_forces", latched)
+        self._pub_com = self.create_publisher(Path, "~/com_path", latched)
+        self._pub_foot = self.create_publisher(Path, "~/foot_path", latched)
+        self._pub_markers = self.create_publisher(MarkerArray, "~/markers", latched)
+        self._pub_status = self.create_publisher(DiagnosticArray, "~/status", common.latched(100))
+        self.create_subscription(PointCloud2, "height_map", self._on_height_map, latched)
+        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10)
+        self.create_subscription(Odometry, "odom", self._on_odometry, 10)
+        self._worker = LatestWorker(self._solve, self._superseded)
+        self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
+                               f"task '{self._settings['default_task']}'")
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _apply_settings(self, values: dict[str, Any]) -> None:
+        settings = load_settings(values)  # raises before anything changes
+        with self._lock:
+            self._settings = settings
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _status(self, state: str, message: str, **values: Any) -> None:
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._settings["frame_id"])
+        self._pub_status.publish(conv.status_array(header, STATUS_NAME, state, message, values))
+
+    def _on_height_map(self, msg: PointCloud2) -> None:
+        settings = self._settings
+        reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "height map")
+        try:
+            if reason:
+                raise conv.MessageError(reason)
+            grid = conv.pointcloud_to_grid(msg, settings["height_map.max_input_cells"])
+        except conv.MessageError as error:
+            self.get_logger().warning(f"height map refused: {error}")
+            self._status("failed", f"height map refused: {error}; keeping the previous one",
+                         input="height_map")
+            return
+        with self._lock:
+            self._grid = grid
+            self._grid_version += 1
+        rows, cols = grid.heights.shape
+        self.get_logger().info(f"height map {rows} x {cols} at {grid.resolution:.3g} m")
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        settings = self._settings
+        try:
+            reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "odometry")
+            if reason:
+                raise conv.MessageError(reason)
+            start = conv.start_from_odometry(msg, settings["quaternion_tolerance"])
+        except conv.MessageError as error:
+            self._status("failed", f"odometry refused: {error}; keeping the previous start",
+                         input="odom")
+            return
+        with self._lock:
+            self._start = start
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        settings = self._settings
+        try:
+            reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "goal")
+            if reason:
+                raise conv.MessageError(reason)
+            goal, orientation = conv.goal_from_pose(msg, settings["quaternion_tolerance"])
+        except conv.MessageError as error:
+            self._status("failed", f"goal refused: {error}", input="goal_pose")
+            return
+        with self._lock:
+            inputs = Inputs(settings, goal, orientation, self._grid, self._grid_version, self._start)
+        self._worker.submit(inputs)
+
+    # -- planning (worker thread) ---------------------------------------------------------------
+    def _superseded(self, request: Request) -> None:
+        self._status("preempted", "superseded by a newer goal before it started",
+                     request=request.id)
+
+    def build_task(self, inputs: Inputs) -> Task:
+        """The core task of one request: default task + parameters + inputs."""
+        s = inputs.settings
+        data = dict(s.base)
+        if inputs.start is not None:
+            data["initial"] = {"com": inputs.start.com.tolist(),
+                               "velocity": inputs.start.velocity.tolist(),
+                               "orientation": inputs.start.orientation.tolist(),
+                               "angular_velocity": inputs.start.angular_velocity.tolist()}
+        start_xy = np.asarray(data["initial"]["com"][:2], float)
+        terrain = s.default_terrain
+        if inputs.grid is not None:
+            window = common.crop_grid(inputs.grid, np.stack([start_xy, inputs.goal[:2]]),
+                                      s["height_map.crop_margin"], s["height_map.crop_quantum"])
+            terrain = self._terrains.get(inputs.grid_version, window,
+                                         s.trial.formulation.height_map)
+        goal = inputs.goal.copy()
+        if goal[2] == 0.0:  # "stand there": nominal height above the terrain
+            goal[2] = float(terrain.height(goal[None, :2])[0]) + s.trial.robot.nominal_height
+        data["goal"] = {"com": goal.tolist()}
+        if s["use_goal_orientation"]:
+            data["goal"]["orientation"] = inputs.goal_orientation.tolist()
+        return task_from_dict(data, name="goal", terrain=terrain)
+
+    def _solve(self, request: Request) -> None:
+        inputs: Inputs = request.payload
+        goal = ", ".join(f"{v:.3f}" for v in inputs.goal)
+        try:
+            task = self.build_task(inputs)
+            goal = ", ".join(f"{v:.3f}" for v in task.goal.com)
+            self._status("solving", f"planning to ({goal})", request=request.id)
+            plan = self._planner.plan(task, stop=request.stop)
+        except HopperPlannerError as error:
+            self._status("failed", str(error), request=request.id)
+            return
+        except Exception as error:  # never let the worker die; say what happened
+            self.get_logger().error(traceback.format_exc())
+            self._status("failed", f"internal error: {error!r}", request=request.id)
+            return
+        stats = plan.solver
+        values = {"request": request.id, "ipopt_status": stats.status,
+                  "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
+                  "solve_time_s": f"{stats.solve_time_s:.4f}",
+                  "max_violation": f"{stats.max_violation:.3g}"}
+        if request.stop.is_set() and not stats.success:
+            self._status("preempted", "stopped for a newer goal", **values)
+            return
+        if request.stop.is_set():
+            self._status("preempted", "finished, but a newer goal arrived; not published", **values)
+            return
+        if not stats.success:
+            self._status("failed", stats.message, **values)
+            return
+        stamp = self.publish_plan(task, plan, inputs)
+        values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
+        values["duration_s"] = f"{plan.t[-1]:.4f}"
+        self._status("succeeded", f"plan to ({goal}) over {plan.t[-1]:.3f} s", **values)
+
+    def publish_plan(self, task: Task, plan: Plan, inputs: Inputs):
+        """Publish every output with one stamp and frame; returns the stamp."""
+        s = inputs.settings
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=s["frame_id"])
+        self._pub_plan.publish(conv.plan_to_trajectory(plan, header))
+        self._pub_forces.publish(conv.forces_to_trajectory(plan, header))
+        self._pub_com.publish(conv.path_message(plan.com, plan.quat_wxyz, plan.t, header))
+        self._pub_foot.publish(conv.path_message(plan.foot, None, plan.t, header))
+        self._pub_markers.publish(conv.plan_markers(
+            plan, header, task.robot.body_size, s["markers.snapshots"], s["markers.force_scale"],
+            self._marker_terrain(task, plan, inputs)))
+        return header.stamp
+
+    def _marker_terrain(self, task: Task, plan: Plan, inputs: Inputs) -> conv.HeightGrid:
+        """The terrain around the plan as a grid of at most markers.max_terrain_points cells."""
+        limit = inputs.settings["markers.max_terrain_points"]
+        lo = plan.com[:, :2].min(axis=0) - 0.5
+        hi = plan.com[:, :2].max(axis=0) + 0.5
+        res = max(float(np.sqrt(np.prod(hi - lo) / limit)), 0.01)
+        xs = np.arange(lo[0], hi[0], res)
+        ys = np.arange(lo[1], hi[1], res)
+        gx, gy = np.meshgrid(xs, ys)
+        heights = task.terrain.height(np.stack([gx, gy], axis=-1))
+        return conv.HeightGrid(heights=heights, resolution=res, origin=(float(lo[0]), float(lo[1])))
+
+    # -- lifecycle ------------------------------------------------------------------------------
+    @property
+    def worker(self) -> LatestWorker:
+        return self._worker
+
+    def destroy_node(self) -> None:
+        self._worker.shutdown(timeout=self._settings["solver.max_wall_time"] + 5.0)
+        super().destroy_node()
+
+
+def main(args: Optional[list[str]] = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlannerNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except HopperPlannerError as error:
+        print(f"planner_node: error: {error}")
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

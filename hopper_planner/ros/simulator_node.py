@@ -1,0 +1,186 @@
+"""simulator_node: re-integrates the planner's published plan and forces and says whether the
+plan is physically right. It knows only the messages (plan, forces, height map) and its own
+robot parameters; the start state is the plan's first point. See msg_docs/simulator_node.md.
+"""
+from __future__ import annotations
+
+import threading
+import traceback
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Path
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+from hopper_planner.errors import HopperPlannerError
+from hopper_planner.ros import common
+from hopper_planner.ros import conversions as conv
+from hopper_planner.ros.worker import LatestWorker, Request
+from hopper_planner.task import Task, task_from_dict
+from hopper_planner.validation import Verdict, validate
+
+NODE = "simulator_node"
+VERDICT_NAME = "hopper_planner: simulated plan"
+_CROP_MARGIN = 1.0  # m of height map kept around the plan
+
+
+@dataclass
+class Settings:
+    values: dict[str, Any]
+    base: dict[str, Any]
+    trial: Task
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+
+def load_settings(values: dict[str, Any]) -> Settings:
+    if not values["frame_id"]:
+        raise HopperPlannerError("frame_id: must not be empty")
+    if not values["contact_speed"] > 0:
+        raise HopperPlannerError("contact_speed: must be > 0")
+    base = common.task_data(common.base_task_data(values["default_task"]), values)
+    return Settings(values=values, base=base, trial=task_from_dict(base, name="default"))
+
+
+class SimulatorNode(Node):
+    def __init__(self, **kwargs: Any):
+        super().__init__(NODE, **kwargs)
+        common.declare_from_config(self, NODE)
+        self._settings = load_settings(common.parameter_values(self, NODE))
+        self.add_on_set_parameters_callback(common.validating_callback(
+            self._apply_settings, self, NODE))
+        self._lock = threading.Lock()
+        self._plans: dict[tuple[int, int], MultiDOFJointTrajectory] = {}
+        self._forces: dict[tuple[int, int], JointTrajectory] = {}
+        self._grid: Optional[conv.HeightGrid] = None
+        self._grid_version = 0
+        self._terrains = common.TerrainCache(2)
+        latched = common.latched()
+        self._pub_verdict = self.create_publisher(DiagnosticArray, "~/verdict", common.latched(10))
+        self._pub_path = self.create_publisher(Path, "~/simulated_path", latched)
+        self.create_subscription(MultiDOFJointTrajectory, self._settings["plan_topic"],
+                                 self._on_plan, latched)
+        self.create_subscription(JointTrajectory, self._settings["forces_topic"],
+                                 self._on_forces, latched)
+        self.create_subscription(PointCloud2, "height_map", self._on_height_map, latched)
+        self._worker = LatestWorker(self._validate, lambda request: None, name="simulator-worker")
+
+    def _apply_settings(self, values: dict[str, Any]) -> None:
+        settings = load_settings(values)
+        with self._lock:
+            self._settings = settings
+
+    def _on_height_map(self, msg: PointCloud2) -> None:
+        try:
+            reason = common.check_frame(msg.header.frame_id, self._settings["frame_id"], "height map")
+            if reason:
+                raise conv.MessageError(reason)
+            grid = conv.pointcloud_to_grid(msg, self._settings.trial.formulation.height_map.max_input_cells)
+        except conv.MessageError as error:
+            self.get_logger().warning(f"height map refused: {error}")
+            return
+        with self._lock:
+            self._grid, self._grid_version = grid, self._grid_version + 1
+
+    def _on_plan(self, msg: MultiDOFJointTrajectory) -> None:
+        self._pair(conv.stamp_key(msg.header.stamp), plan=msg)
+
+    def _on_forces(self, msg: JointTrajectory) -> None:
+        self._pair(conv.stamp_key(msg.header.stamp), forces=msg)
+
+    def _pair(self, key: tuple[int, int], plan=None, forces=None) -> None:
+        """Plan and forces of one plan share a stamp; validate when both have arrived."""
+        with self._lock:
+            if plan is not None:
+                self._plans = {key: plan}
+            if forces is not None:
+                self._forces = {key: forces}
+            if key not in self._plans or key not in self._forces:
+                return
+            payload = (self._plans.pop(key), self._forces.pop(key), self._grid,
+                       self._grid_version, self._settings)
+        self._worker.submit(payload)
+
+    def _validate(self, request: Request) -> None:
+        trajectory, forces, grid, version, settings = request.payload
+        header = Header(stamp=trajectory.header.stamp, frame_id=settings["frame_id"])
+        try:
+            plan = conv.plan_from_messages(trajectory, forces, settings["contact_speed"])
+            task = self._task_for(plan, grid, version, settings)
+            if plan.n_knots < 2:
+                raise HopperPlannerError("a plan needs at least two knots")
+            verdict = validate(task, plan, task.validation)
+        except (HopperPlannerError, conv.MessageError, RuntimeError) as error:
+            self._publish_verdict(header, "ERROR", f"cannot validate: {error}", {})
+            return
+        except Exception as error:  # the node keeps running whatever arrives
+            self.get_logger().error(traceback.format_exc())
+            self._publish_verdict(header, "ERROR", f"internal error: {error!r}", {})
+            return
+        sim = verdict.simulated
+        self._pub_path.publish(conv.path_message(sim.com, sim.quat_wxyz, sim.t, header))
+        self._publish_verdict(header, "OK" if verdict.feasible else "ERROR",
+                              verdict.summary().splitlines()[0], verdict_values(verdict))
+
+    def _task_for(self, plan, grid, version, settings: Settings) -> Task:
+        data = dict(settings.base)
+        data["initial"] = {"com": plan.com[0].tolist(), "velocity": plan.velocity[0].tolist(),
+                           "orientation": plan.quat_wxyz[0].tolist(),
+                           "angular_velocity": plan.omega_body[0].tolist()}
+        data["goal"] = {"com": plan.com[-1].tolist()}
+        terrain = settings.trial.terrain
+        if grid is not None:
+            window = common.crop_grid(grid, np.concatenate([plan.com[:, :2], plan.foot[:, :2]]),
+                                      _CROP_MARGIN, _CROP_MARGIN)
+            terrain = self._terrains.get(version, window, settings.trial.formulation.height_map)
+        return task_from_dict(data, name="message", terrain=terrain)
+
+    def _publish_verdict(self, header: Header, state: str, message: str, values: dict) -> None:
+        self._pub_verdict.publish(conv.status_array(header, VERDICT_NAME, state, message, values))
+
+    def destroy_node(self) -> None:
+        self._worker.shutdown(timeout=30.0)
+        super().destroy_node()
+
+
+def verdict_values(verdict: Verdict) -> dict[str, str]:
+    m = verdict.metrics
+    values = {"feasible": str(verdict.feasible),
+              "com_rmse_x": f"{m.com_rmse[0]:.4g}", "com_rmse_y": f"{m.com_rmse[1]:.4g}",
+              "com_rmse_z": f"{m.com_rmse[2]:.4g}",
+              "max_theta_rad": f"{m.max_orientation_error:.4g}",
+              "final_error_m": f"{m.goal_error:.4g}",
+              "replay_max_theta_rad": f"{m.replay_max_orientation_error:.4g}"}
+    for check in verdict.checks:
+        values[f"check.{check.name}"] = ("ok: " if check.passed else "FAILED: ") + check.message
+    return values
+
+
+def main(args: Optional[list[str]] = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimulatorNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except HopperPlannerError as error:
+        print(f"simulator_node: error: {error}")
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

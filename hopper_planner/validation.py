@@ -30,7 +30,8 @@ _NORMAL_STEP = 1e-4  # m, central differences of the surface for its normal
 
 @dataclass
 class Check:
-    """One feasibility check: passed when ``worst`` is within ``tolerance``."""
+    """One feasibility check: passed when ``worst`` is within ``tolerance``. ``kind`` is
+    ``plan`` (a property of the plan itself) or ``simulation`` (re-integration vs plan)."""
 
     name: str
     passed: bool
@@ -39,6 +40,7 @@ class Check:
     time: Optional[float]
     knot: Optional[int]
     message: str
+    kind: str = "plan"
 
 
 @dataclass
@@ -62,6 +64,10 @@ class Verdict:
     @property
     def failures(self) -> list[Check]:
         return [c for c in self.checks if not c.passed]
+
+    def failed(self, kind: Optional[str] = None) -> set[str]:
+        """Names of the failed checks (of one kind, if given)."""
+        return {c.name for c in self.failures if kind is None or c.kind == kind}
 
     def summary(self) -> str:
         m = self.metrics
@@ -199,17 +205,20 @@ def kinematic_check(task: Task, dense: DenseMotion, opt: ValidationOptions) -> C
 def tracking_checks(metrics: Metrics, plan: Plan, opt: ValidationOptions) -> list[Check]:
     knots = np.arange(plan.n_knots)
     worst_axis = int(np.argmax(metrics.com_rmse))
+    orientation = _check("orientation_tracking", metrics.orientation_error,
+                         opt.max_orientation_error, plan.t, knots,
+                         "simulated orientation error theta, eq. (17) (rad)")
+    orientation.kind = "simulation"
     return [
         Check("com_tracking", bool(np.all(metrics.com_rmse <= opt.max_com_rmse)),
               float(metrics.com_rmse[worst_axis]), opt.max_com_rmse, None, None,
               f"simulated CoM RMSE {metrics.com_rmse[worst_axis]:.3g} m along "
-              f"{'xyz'[worst_axis]}, tolerance {opt.max_com_rmse:.3g}"),
-        _check("orientation_tracking", metrics.orientation_error, opt.max_orientation_error,
-               plan.t, knots, "simulated orientation error theta, eq. (17) (rad)"),
+              f"{'xyz'[worst_axis]}, tolerance {opt.max_com_rmse:.3g}", kind="simulation"),
+        orientation,
         Check("goal_reached", metrics.goal_error <= opt.max_goal_error, metrics.goal_error,
               opt.max_goal_error, float(plan.t[-1]), plan.n_knots - 1,
               f"simulated final CoM {metrics.goal_error:.3g} m from the goal, tolerance "
-              f"{opt.max_goal_error:.3g}"),
+              f"{opt.max_goal_error:.3g}", kind="simulation"),
     ]
 
 

@@ -22,6 +22,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError
 from hopper_planner.plan import Plan
 from hopper_planner.planner import Planner
@@ -102,7 +103,8 @@ class PlannerNode(Node):
         self.create_subscription(Odometry, "odom", self._on_odometry, 10)
         self._worker = LatestWorker(self._solve, self._superseded)
         self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
-                               f"task '{self._settings['default_task']}'")
+                               f"task '{self._settings['default_task']}' (config "
+                               f"{resources.config_dir()})")
 
     # -- parameters ---------------------------------------------------------------------------
     def _apply_settings(self, values: dict[str, Any]) -> None:

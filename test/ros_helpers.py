@@ -1,0 +1,123 @@
+"""Launch-free ROS test helpers: an isolated context per test module, an executor spinning in a
+thread, a client node that records what the planner and simulator publish."""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from contextlib import contextmanager
+from typing import Callable
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+from nav_msgs.msg import Odometry, Path
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from hopper_planner.ros import common
+from hopper_planner.ros import conversions as conv
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+def wait_for(predicate: Callable[[], bool], timeout: float, period: float = 0.01) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(period)
+    return predicate()
+
+
+@contextmanager
+def ros_context(domain_id: int):
+    """A fresh rclpy context on its own ROS domain."""
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@contextmanager
+def spinning(context: Context, nodes: list[Node], threads: int = 4):
+    executor = MultiThreadedExecutor(num_threads=threads, context=context)
+    for node in nodes:
+        executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield executor
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        thread.join(5.0)
+
+
+class Client(Node):
+    """Publishes inputs and records every planner / simulator output."""
+
+    def __init__(self, context: Context, frame: str = "map", name: str = "test_client"):
+        super().__init__(name, context=context)
+        self.frame = frame
+        self.lock = threading.Lock()
+        self.got: dict[str, list] = {k: [] for k in
+                                     ("status", "plan", "forces", "com_path", "foot_path",
+                                      "markers", "verdict", "simulated_path")}
+        latched = common.latched()
+        self.map_pub = self.create_publisher(PointCloud2, "height_map", latched)
+        self.goal_pub = self.create_publisher(PoseStamped, "goal_pose", 100)
+        self.odom_pub = self.create_publisher(Odometry, "odom", 10)
+        topics = [("status", DiagnosticArray, "/planner_node/status", common.latched(100)),
+                  ("plan", MultiDOFJointTrajectory, "/planner_node/plan", latched),
+                  ("forces", JointTrajectory, "/planner_node/contact_forces", latched),
+                  ("com_path", Path, "/planner_node/com_path", latched),
+                  ("foot_path", Path, "/planner_node/foot_path", latched),
+                  ("markers", MarkerArray, "/planner_node/markers", latched),
+                  ("verdict", DiagnosticArray, "/simulator_node/verdict", common.latched(10)),
+                  ("simulated_path", Path, "/simulator_node/simulated_path", latched)]
+        for key, kind, topic, qos in topics:
+            self.create_subscription(kind, topic, self._recorder(key), qos)
+
+    def _recorder(self, key: str):
+        def record(msg):
+            with self.lock:
+                self.got[key].append(msg)
+        return record
+
+    def count(self, key: str) -> int:
+        with self.lock:
+            return len(self.got[key])
+
+    def last(self, key: str):
+        with self.lock:
+            return self.got[key][-1]
+
+    def states(self) -> list[dict]:
+        with self.lock:
+            return [conv.status_values(m) for m in self.got["status"]]
+
+    def header(self, frame: str | None = None) -> Header:
+        return Header(stamp=self.get_clock().now().to_msg(), frame_id=self.frame if frame is None else frame)
+
+    def send_map(self, grid: conv.HeightGrid, frame: str | None = None) -> None:
+        self.map_pub.publish(conv.grid_to_pointcloud(grid, self.header(frame)))
+
+    def send_goal(self, x: float, y: float, z: float = 0.0, q=(1.0, 0.0, 0.0, 0.0),
+                  frame: str | None = None) -> None:
+        pose = Pose(position=Point(x=float(x), y=float(y), z=float(z)),
+                    orientation=Quaternion(w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3])))
+        self.goal_pub.publish(PoseStamped(header=self.header(frame), pose=pose))
+
+
+def flat_grid(x=(-0.8, 0.8), y=(-2.2, 1.8), res=0.04, height=0.0) -> conv.HeightGrid:
+    xs = np.arange(x[0], x[1] + 1e-9, res)
+    ys = np.arange(y[0], y[1] + 1e-9, res)
+    return conv.HeightGrid(np.full((ys.size, xs.size), height), res, (float(xs[0]), float(ys[0])))

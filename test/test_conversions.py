@@ -1,0 +1,114 @@
+"""Message conversions round-trip and refuse bad messages with a reason (no executor needed)."""
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Quaternion
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import PointCloud2, PointField
+from std_msgs.msg import Header
+
+from hopper_planner import quaternion as Q
+from hopper_planner.ros import conversions as conv
+
+HEADER = Header(stamp=Time(sec=12, nanosec=345), frame_id="map")
+
+
+def test_height_grid_round_trips_through_pointcloud2_with_unknown_cells():
+    heights = np.random.default_rng(0).normal(size=(7, 9))
+    heights[2, 3] = np.nan
+    grid = conv.HeightGrid(heights, 0.05, (-1.0, 2.0))
+    msg = conv.grid_to_pointcloud(grid, HEADER)
+    assert (msg.height, msg.width, msg.is_dense) == (7, 9, False)
+    back = conv.pointcloud_to_grid(msg, 10_000)
+    assert back.resolution == pytest.approx(0.05)
+    assert np.allclose(back.origin, (-1.0, 2.0), atol=1e-6)
+    assert np.allclose(back.heights, heights.astype(np.float32), equal_nan=True)
+
+
+def test_rows_ordered_top_down_are_accepted():
+    grid = conv.HeightGrid(np.arange(20.0).reshape(4, 5), 0.1, (0.0, 0.0))
+    msg = conv.grid_to_pointcloud(grid, HEADER)
+    cells = np.frombuffer(bytes(msg.data), np.float32).reshape(4, 5, 3)[::-1].copy()
+    msg.data = cells.tobytes()
+    back = conv.pointcloud_to_grid(msg, 1000)
+    assert np.allclose(back.heights, grid.heights)
+
+
+def _cloud(height, width, fields="xyz", data=b""):
+    return PointCloud2(header=HEADER, height=height, width=width,
+                       fields=[PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                               for i, n in enumerate(fields)],
+                       point_step=4 * len(fields), row_step=4 * len(fields) * width, data=data)
+
+
+@pytest.mark.parametrize("msg, reason", [
+    (_cloud(0, 0), "empty"),
+    (_cloud(1, 50, data=bytes(600)), "not organised"),
+    (_cloud(5, 5, fields="xy", data=bytes(200)), "no 'z' field"),
+    (_cloud(5, 5, data=bytes(30)), "shorter"),
+    (_cloud(2000, 2000, data=b"\0"), "limit"),
+])
+def test_bad_clouds_are_refused_with_a_reason(msg, reason):
+    with pytest.raises(conv.MessageError, match=reason):
+        conv.pointcloud_to_grid(msg, 1_000_000)
+
+
+def test_all_nan_and_irregular_clouds_are_refused():
+    nan = conv.grid_to_pointcloud(conv.HeightGrid(np.full((5, 5), np.nan), 0.1, (0, 0)), HEADER)
+    with pytest.raises(conv.MessageError, match="no known cell"):
+        conv.pointcloud_to_grid(nan, 1000)
+    msg = conv.grid_to_pointcloud(conv.HeightGrid(np.zeros((5, 5)), 0.1, (0, 0)), HEADER)
+    cells = np.frombuffer(bytes(msg.data), np.float32).reshape(5, 5, 3).copy()
+    cells[2, 2, 0] += 0.04
+    msg.data = cells.tobytes()
+    with pytest.raises(conv.MessageError, match="off a regular grid"):
+        conv.pointcloud_to_grid(msg, 1000)
+
+
+def test_plan_round_trips_through_trajectory_messages(solved):
+    task, plan = solved["obstacle"]
+    traj = conv.plan_to_trajectory(plan, HEADER)
+    forces = conv.forces_to_trajectory(plan, HEADER)
+    assert traj.joint_names == ["com", "foot"] and forces.joint_names == ["foot_fx", "foot_fy", "foot_fz"]
+    back = conv.plan_from_messages(traj, forces, contact_speed=1e-6)
+    assert np.allclose(back.t, plan.t, atol=1e-9)
+    for name in ("com", "foot", "force", "velocity"):
+        assert np.allclose(getattr(back, name), getattr(plan, name), atol=1e-9), name
+    assert np.allclose(back.quat_wxyz, Q.normalize(plan.quat_wxyz), atol=1e-12)
+    assert np.allclose(back.omega_body, plan.omega_body, atol=1e-9)
+    assert np.array_equal(back.contact, plan.contact)
+
+
+def test_paths_are_stamped_with_time_from_start(solved):
+    _, plan = solved["gap"]
+    path = conv.path_message(plan.com, plan.quat_wxyz, plan.t, HEADER)
+    stamps = [p.header.stamp.sec + p.header.stamp.nanosec * 1e-9 for p in path.poses]
+    assert np.allclose(np.array(stamps) - stamps[0], plan.t, atol=1e-8)
+    assert all(p.header.frame_id == "map" for p in path.poses)
+
+
+def test_odometry_twist_is_read_in_the_body_frame():
+    q = Q.from_axis_angle([0, 0, 1], np.pi / 2)
+    msg = Odometry(header=HEADER)
+    msg.pose.pose.orientation = conv.ros_quaternion(q)
+    msg.twist.twist.linear.x = 1.0  # forward in the body = +y in the world after a 90° yaw
+    msg.twist.twist.angular.z = 0.5
+    start = conv.start_from_odometry(msg, 0.01)
+    assert np.allclose(start.velocity, [0.0, 1.0, 0.0])
+    assert np.allclose(start.angular_velocity, [0.0, 0.0, 0.5])
+
+
+@pytest.mark.parametrize("q, reason", [
+    (Quaternion(x=0.0, y=0.0, z=0.0, w=2.0), "not a unit quaternion"),
+    (Quaternion(x=float("nan"), y=0.0, z=0.0, w=1.0), "NaN"),
+])
+def test_bad_quaternions_are_refused(q, reason):
+    with pytest.raises(conv.MessageError, match=reason):
+        conv.quaternion_wxyz(q, "goal orientation", 0.01)
+
+
+def test_duration_and_stamp_arithmetic():
+    d = conv.duration(2.999999999)
+    assert conv.seconds(d) == pytest.approx(2.999999999, abs=1e-9)
+    s = conv.stamp_plus(Time(sec=1, nanosec=900_000_000), 0.2)
+    assert (s.sec, s.nanosec) == (2, 100_000_000)

@@ -1,0 +1,110 @@
+"""Planner and simulator nodes in one process with a test client, on their own ROS domain."""
+import numpy as np
+import pytest
+
+from hopper_planner import quaternion as Q
+from hopper_planner.ros import conversions as conv
+from hopper_planner.ros.demo import scenario_grid
+from hopper_planner.ros.planner_node import PlannerNode
+from hopper_planner.ros.simulator_node import SimulatorNode
+from ros_helpers import Client, ros_context, spinning, wait_for
+
+DOMAIN = 61
+TIMEOUT = 90.0
+
+
+@pytest.fixture(scope="module")
+def system():
+    with ros_context(DOMAIN) as context:
+        planner = PlannerNode(context=context)
+        simulator = SimulatorNode(context=context)
+        client = Client(context)
+        with spinning(context, [planner, simulator, client]):
+            yield planner, simulator, client
+        for node in (planner, simulator, client):
+            node.destroy_node()
+
+
+def _finished(client, start):
+    return lambda: any(s.get("state") in ("succeeded", "failed") for s in client.states()[start:])
+
+
+def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
+    planner, _, client = system
+    grid = scenario_grid("obstacle", 0.02, (-0.6, 0.6), (-2.2, 1.7))
+    client.send_map(grid)
+    assert wait_for(lambda: planner._grid is not None, 10.0)
+    client.send_goal(0.0, 0.9, 0.0)  # z = 0: stand there
+    assert wait_for(_finished(client, 0), TIMEOUT), client.states()
+    states = client.states()
+    assert [s["state"] for s in states] == ["solving", "succeeded"], states
+    assert float(states[-1]["max_violation"]) <= 5e-5
+    assert wait_for(lambda: client.count("verdict") >= 1, TIMEOUT)
+    plan, forces = client.last("plan"), client.last("forces")
+    com_path, foot_path, markers = client.last("com_path"), client.last("foot_path"), client.last("markers")
+    # one plan stamp and frame on every output
+    stamps = {conv.stamp_key(m.header.stamp) for m in (plan, forces, com_path, foot_path)}
+    assert len(stamps) == 1 and plan.header.frame_id == "map"
+    assert states[-1]["plan_stamp"] == "{}.{:09d}".format(*stamps.pop())
+    assert plan.joint_names == ["com", "foot"] and len(plan.points) == 51
+    t = [conv.seconds(p.time_from_start) for p in plan.points]
+    assert np.all(np.diff(t) > 0)
+    final = plan.points[-1].transforms[0].translation
+    assert np.allclose([final.x, final.y, final.z], [0.0, 0.9, 1.1], atol=1e-6)  # terrain + h_b
+    assert forces.joint_names == ["foot_fx", "foot_fy", "foot_fz"]
+    assert max(p.effort[2] for p in forces.points) > 80 * 9.81  # it pushes off
+    assert len(com_path.poses) == 51 and len(foot_path.poses) == 51
+    namespaces = {m.ns for m in markers.markers}
+    assert {"body", "foot", "force", "terrain"} <= namespaces
+    verdict = conv.status_values(client.last("verdict"))
+    assert verdict["state"] == "OK" and verdict["feasible"] == "True", verdict
+    assert float(verdict["com_rmse_z"]) < 1e-3 and float(verdict["max_theta_rad"]) < 0.35
+    assert client.count("simulated_path") >= 1
+    # the foot clears the ridge between knots on the published plan
+    foot = np.array([[p.transforms[1].translation.y, p.transforms[1].translation.z] for p in plan.points])
+    crossing = np.searchsorted(foot[:, 0], 0.0)
+    a, b = foot[crossing - 1], foot[crossing]
+    assert a[1] + (b[1] - a[1]) * (0.0 - a[0]) / (b[0] - a[0]) >= 0.55
+
+
+def test_second_goal_preempts_the_running_solve(system):
+    _, _, client = system
+    start, plans = len(client.states()), client.count("plan")
+    client.send_goal(0.0, 0.5, 0.0)
+    client.send_goal(0.0, 0.9, 1.15)
+    assert wait_for(lambda: any(s.get("state") == "succeeded" for s in client.states()[start:]), TIMEOUT)
+    assert wait_for(lambda: client.count("plan") > plans, 5.0)
+    states = client.states()[start:]
+    finals = [s for s in states if s["state"] != "solving"]
+    assert [s["state"] for s in finals] == ["preempted", "succeeded"], states
+    assert client.count("plan") == plans + 1  # the preempted solve published nothing
+    final = client.last("plan").points[-1].transforms[0].translation
+    assert np.allclose([final.x, final.y, final.z], [0.0, 0.9, 1.15], atol=1e-6)
+
+
+def test_goal_orientation_is_used_when_asked(system):
+    planner, _, client = system
+    from rclpy.parameter import Parameter
+    assert planner.set_parameters([Parameter("use_goal_orientation", value=True)])[0].successful
+    try:
+        start = len(client.states())
+        yaw = Q.from_axis_angle([0, 0, 1], np.pi / 2 + 0.3)
+        client.send_goal(0.0, 0.9, 0.0, q=yaw)
+        assert wait_for(_finished(client, start), TIMEOUT)
+        assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+        r = client.last("plan").points[-1].transforms[0].rotation
+        assert Q.angle_between(np.array([r.w, r.x, r.y, r.z]), yaw) < 1e-3
+    finally:
+        planner.set_parameters([Parameter("use_goal_orientation", value=False)])
+
+
+def test_invalid_parameter_is_refused_with_a_reason(system):
+    planner, _, _ = system
+    from rclpy.parameter import Parameter
+    result = planner.set_parameters([Parameter("robot.mass", value=-3.0)])[0]
+    assert not result.successful and "robot.mass" in result.reason and "> 0" in result.reason
+    assert planner.get_parameter("robot.mass").value == 80.0
+    result = planner.set_parameters([Parameter("schedule.knots_per_phase", value=1)])[0]
+    assert not result.successful and "knots_per_phase" in result.reason
+    result = planner.set_parameters([Parameter("default_task", value="volcano")])[0]
+    assert not result.successful and "volcano" in result.reason

@@ -48,7 +48,7 @@ formulation:
     wall_slope: 20.0                     # slope that replaces vertical walls of gaps and blocks
   height_map:
     max_cells: 22500                     # spline coefficients after cropping and block reduction
-    max_input_cells: 4000000             # larger maps are rejected outright
+    max_input_cells: 1000000             # larger maps are refused outright (memory and time bound)
     max_unknown_fraction: 0.5            # share of NaN cells tolerated
     map_margin: 0.3                      # positions stay this far inside a gridded map
 

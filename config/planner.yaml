@@ -9,8 +9,7 @@ planner_node:
     use_goal_orientation: false         # true: the final orientation equals the goal pose's
     quaternion_tolerance: 0.01          # |norm - 1| allowed in goal / odometry quaternions
     cache_size: 4                       # compiled NLPs kept (one per terrain and structure)
-    height_map:
-      max_input_cells: 1000000          # larger clouds are refused outright
+    height_map:                         # size limits: formulation.height_map in defaults.yaml
       crop_margin: 1.5                  # m: maps are cropped to start/goal box plus this
       crop_quantum: 0.5                 # m: crop windows snap to this grid, so nearby goals share one NLP
     markers:

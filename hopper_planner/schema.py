@@ -141,9 +141,12 @@ def to_dict(instance: Any) -> Any:
 
 
 def merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
-    """Recursive dictionary merge: keys of `override` replace or refine those of `base`."""
+    """Recursive dictionary merge: keys of `override` replace or refine those of `base`; a
+    null over a section of `base` keeps that section."""
     out = dict(base)
     for name, value in override.items():
+        if value is None and isinstance(out.get(name), Mapping):
+            continue  # an empty YAML section ("cost:") keeps the defaults
         if isinstance(value, Mapping) and isinstance(out.get(name), Mapping):
             out[name] = merge(out[name], value)
         else:

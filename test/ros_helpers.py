@@ -64,10 +64,13 @@ def spinning(context: Context, nodes: list[Node], threads: int = 4):
 class Client(Node):
     """Publishes inputs and records every planner / simulator output."""
 
-    def __init__(self, context: Context, frame: str = "map", name: str = "test_client"):
+    def __init__(self, context: Context, frame: str = "map", name: str = "test_client",
+                 keep: int = 0):
         super().__init__(name, context=context)
         self.frame = frame
+        self.keep = keep  # 0: keep every message; n: only the last n of each topic
         self.lock = threading.Lock()
+        self.counts: dict[str, int] = {}
         self.got: dict[str, list] = {k: [] for k in
                                      ("status", "plan", "forces", "com_path", "foot_path",
                                       "markers", "verdict", "simulated_path")}
@@ -90,11 +93,14 @@ class Client(Node):
         def record(msg):
             with self.lock:
                 self.got[key].append(msg)
+                if self.keep and len(self.got[key]) > self.keep:
+                    self.counts[key] = self.counts.get(key, 0) + 1
+                    del self.got[key][0]
         return record
 
     def count(self, key: str) -> int:
         with self.lock:
-            return len(self.got[key])
+            return len(self.got[key]) + self.counts.get(key, 0)
 
     def last(self, key: str):
         with self.lock:
@@ -121,3 +127,44 @@ def flat_grid(x=(-0.8, 0.8), y=(-2.2, 1.8), res=0.04, height=0.0) -> conv.Height
     xs = np.arange(x[0], x[1] + 1e-9, res)
     ys = np.arange(y[0], y[1] + 1e-9, res)
     return conv.HeightGrid(np.full((ys.size, xs.size), height), res, (float(xs[0]), float(ys[0])))
+
+
+class Probe(Node):
+    """A 100 Hz timer on the planner's executor: the largest gap between its ticks beyond the
+    period is the worst time the executor could not serve a callback."""
+
+    def __init__(self, context: Context, period: float = 0.01):
+        super().__init__("latency_probe", context=context)
+        self.period = period
+        self.ticks: list[float] = []
+        self.create_timer(period, lambda: self.ticks.append(time.monotonic()))
+
+    def worst_latency(self, since: float) -> float:
+        ticks = np.array([t for t in self.ticks if t >= since])
+        return float(np.max(np.diff(ticks)) - self.period) if ticks.size > 1 else float("inf")
+
+
+@contextmanager
+def single_threaded(context: Context, nodes: list[Node]):
+    """The planner_node main() executor: one thread for all callbacks."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=context)
+    for node in nodes:
+        executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield executor
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        thread.join(5.0)
+
+
+def final_states(states: list[dict]) -> dict[int, list[str]]:
+    """request id -> its non-'solving' states."""
+    out: dict[int, list[str]] = {}
+    for s in states:
+        if "request" in s and s["state"] != "solving":
+            out.setdefault(int(s["request"]), []).append(s["state"])
+    return out

@@ -8,7 +8,13 @@ python=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
   "$python" -m venv .venv
 fi
-.venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-test.txt
-.venv/bin/python -m pip install --quiet --disable-pip-version-check --no-deps -e .
+log=.venv/setup.log
+install() {
+  .venv/bin/python -m pip install --disable-pip-version-check "$@" >>"$log" 2>&1 \
+    || { cat "$log"; echo "setup: pip install $* failed (log above)" >&2; exit 1; }
+}
+: >"$log"
+install --upgrade pip
+install -r requirements-test.txt
+install --no-deps -e .
 echo "setup: .venv ready ($(.venv/bin/python -c 'import casadi, rclpy; print("casadi", casadi.__version__)'))"

@@ -10,7 +10,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hopper_planner import resources
-from hopper_planner.errors import HopperPlannerError
+from hopper_planner.errors import HopperPlannerError, TaskError
 from hopper_planner.ros.conversions import HeightGrid
 from hopper_planner.schema import merge
 from hopper_planner.terrain import GridTerrain, Terrain
@@ -42,6 +42,20 @@ def latched(depth: int = 1) -> QoSProfile:
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def publish_unless_shut_down(node: Node, publisher: Any, msg: Any) -> bool:
+    """Publish from a worker thread; a context shut down meanwhile (Ctrl-C) drops the message
+    instead of raising in the worker. Returns whether it was published."""
+    if not node.context.ok():
+        return False
+    try:
+        publisher.publish(msg)
+    except Exception:  # rclpy raises RCLError when the context died between check and publish
+        if node.context.ok():
+            raise
+        return False
+    return True
 
 
 def _flatten(data: dict, prefix: str = "") -> dict[str, Any]:
@@ -141,6 +155,18 @@ def crop_grid(grid: HeightGrid, points_xy: np.ndarray, margin: float, quantum: f
     r1 = int(np.clip(np.ceil((hi[1] - grid.origin[1]) / res), 0, rows - 1))
     return HeightGrid(heights=grid.heights[r0:r1 + 1, c0:c1 + 1], resolution=res,
                       origin=(grid.origin[0] + c0 * res, grid.origin[1] + r0 * res))
+
+
+def require_on_map(grid: HeightGrid, points: dict[str, np.ndarray], margin: float) -> None:
+    """Raise TaskError naming the point that lies off the map (or within margin of its edge)."""
+    rows, cols = grid.heights.shape
+    x0, y0 = grid.origin
+    x1, y1 = x0 + (cols - 1) * grid.resolution, y0 + (rows - 1) * grid.resolution
+    for key, (x, y) in points.items():
+        if not (x0 + margin <= x <= x1 - margin and y0 + margin <= y <= y1 - margin):
+            raise TaskError(key, f"({x:.3f}, {y:.3f}) is off the height map, which covers "
+                            f"x in [{x0:.3f}, {x1:.3f}], y in [{y0:.3f}, {y1:.3f}] (positions "
+                            f"must stay {margin} m inside)")
 
 
 class TerrainCache:

@@ -146,7 +146,8 @@ def _finite(values: Sequence[float], what: str) -> np.ndarray:
 def quaternion_wxyz(q: Quaternion, what: str, tolerance: float) -> np.ndarray:
     """A geometry_msgs Quaternion (x, y, z, w) as a unit [w, x, y, z]; rejects non-unit ones."""
     wxyz = _finite([q.w, q.x, q.y, q.z], what)
-    norm = float(np.linalg.norm(wxyz))
+    with np.errstate(over="ignore"):
+        norm = float(np.linalg.norm(wxyz))
     if abs(norm - 1.0) > tolerance:
         raise MessageError(f"{what} is not a unit quaternion (norm {norm:.4g})")
     return wxyz / norm

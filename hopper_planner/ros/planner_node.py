@@ -23,7 +23,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from hopper_planner import resources
-from hopper_planner.errors import HopperPlannerError
+from hopper_planner.errors import HopperPlannerError, TerrainError
 from hopper_planner.plan import Plan
 from hopper_planner.planner import Planner
 from hopper_planner.ros import common
@@ -31,6 +31,7 @@ from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
 from hopper_planner.terrain import Terrain
+from hopper_planner.terrain.grid import check_heights
 
 NODE = "planner_node"
 STATUS_NAME = "hopper_planner: plan"
@@ -57,8 +58,7 @@ def load_settings(values: dict[str, Any]) -> Settings:
                  "markers.force_scale"):
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
-    for name in ("cache_size", "height_map.max_input_cells", "markers.snapshots",
-                 "markers.max_terrain_points"):
+    for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):
         if not values[name] >= 1:
             raise HopperPlannerError(f"{name}: must be >= 1")
     base = common.task_data(common.base_task_data(values["default_task"]), values)
@@ -115,16 +115,19 @@ class PlannerNode(Node):
     # -- inputs -------------------------------------------------------------------------------
     def _status(self, state: str, message: str, **values: Any) -> None:
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._settings["frame_id"])
-        self._pub_status.publish(conv.status_array(header, STATUS_NAME, state, message, values))
+        common.publish_unless_shut_down(self, self._pub_status, conv.status_array(
+            header, STATUS_NAME, state, message, values))
 
     def _on_height_map(self, msg: PointCloud2) -> None:
         settings = self._settings
         reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "height map")
+        limits = settings.trial.formulation.height_map
         try:
             if reason:
                 raise conv.MessageError(reason)
-            grid = conv.pointcloud_to_grid(msg, settings["height_map.max_input_cells"])
-        except conv.MessageError as error:
+            grid = conv.pointcloud_to_grid(msg, limits.max_input_cells)
+            check_heights(grid.heights, grid.resolution, grid.origin, limits)
+        except (conv.MessageError, TerrainError) as error:
             self.get_logger().warning(f"height map refused: {error}")
             self._status("failed", f"height map refused: {error}; keeping the previous one",
                          input="height_map")
@@ -180,6 +183,8 @@ class PlannerNode(Node):
         start_xy = np.asarray(data["initial"]["com"][:2], float)
         terrain = s.default_terrain
         if inputs.grid is not None:
+            common.require_on_map(inputs.grid, {"initial.com": start_xy, "goal.com": inputs.goal[:2]},
+                                  s.trial.formulation.height_map.map_margin)
             window = common.crop_grid(inputs.grid, np.stack([start_xy, inputs.goal[:2]]),
                                       s["height_map.crop_margin"], s["height_map.crop_quantum"])
             terrain = self._terrains.get(inputs.grid_version, window,

@@ -19,11 +19,12 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from hopper_planner.errors import HopperPlannerError
+from hopper_planner.errors import HopperPlannerError, TerrainError
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
+from hopper_planner.terrain.grid import check_heights
 from hopper_planner.validation import Verdict, validate
 
 NODE = "simulator_node"
@@ -83,8 +84,10 @@ class SimulatorNode(Node):
             reason = common.check_frame(msg.header.frame_id, self._settings["frame_id"], "height map")
             if reason:
                 raise conv.MessageError(reason)
-            grid = conv.pointcloud_to_grid(msg, self._settings.trial.formulation.height_map.max_input_cells)
-        except conv.MessageError as error:
+            limits = self._settings.trial.formulation.height_map
+            grid = conv.pointcloud_to_grid(msg, limits.max_input_cells)
+            check_heights(grid.heights, grid.resolution, grid.origin, limits)
+        except (conv.MessageError, TerrainError) as error:
             self.get_logger().warning(f"height map refused: {error}")
             return
         with self._lock:
@@ -144,7 +147,8 @@ class SimulatorNode(Node):
         return task_from_dict(data, name="message", terrain=terrain)
 
     def _publish_verdict(self, header: Header, state: str, message: str, values: dict) -> None:
-        self._pub_verdict.publish(conv.status_array(header, VERDICT_NAME, state, message, values))
+        common.publish_unless_shut_down(self, self._pub_verdict, conv.status_array(
+            header, VERDICT_NAME, state, message, values))
 
     def destroy_node(self) -> None:
         self._worker.shutdown(timeout=30.0)

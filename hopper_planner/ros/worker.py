@@ -7,6 +7,7 @@ callback: its own result, or ``superseded`` if it never ran.
 from __future__ import annotations
 
 import itertools
+import logging
 import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
@@ -28,6 +29,7 @@ class LatestWorker:
                  superseded: Callable[[Request], None], name: str = "planner-worker"):
         self._run = run
         self._superseded = superseded
+        self.errors: list[BaseException] = []  # what escaped run(); the thread keeps going
         self._ids = itertools.count(1)
         self._cond = threading.Condition()
         self._pending: Optional[Request] = None
@@ -65,6 +67,9 @@ class LatestWorker:
                 self._current = request
             try:
                 self._run(request)
+            except Exception as error:  # a bug must not silently stop all planning
+                self.errors.append(error)
+                logging.getLogger(__name__).exception("request %d failed", request.id)
             finally:
                 with self._cond:
                     self._current = None

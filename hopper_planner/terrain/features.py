@@ -168,7 +168,7 @@ def feature_from_dict(data: Any, key: str) -> Feature:
     if not isinstance(data, dict):
         raise TaskError(key, f"expected a mapping, got {data!r}")
     kind = data.get("type")
-    if kind not in FEATURE_TYPES:
+    if not isinstance(kind, str) or kind not in FEATURE_TYPES:
         raise TaskError(f"{key}.type", f"must be one of {', '.join(FEATURE_TYPES)}; got {kind!r}")
     return parse(FEATURE_TYPES[kind], data, key)
 

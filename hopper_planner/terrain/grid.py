@@ -61,29 +61,36 @@ def _block_reduce(heights: np.ndarray, factor: int, how: str) -> np.ndarray:
     return blocks.max(axis=(1, 3)) if how == "max" else blocks.mean(axis=(1, 3))
 
 
+def check_heights(heights: np.ndarray, resolution: float, origin: tuple[float, float],
+                  options: GridOptions) -> float:
+    """Raise TerrainError if a grid cannot be a terrain; returns its unknown fraction."""
+    if heights.ndim != 2 or heights.shape[0] < 4 or heights.shape[1] < 4:
+        raise TerrainError(f"height map must be a 2-D grid of at least 4 x 4 cells, "
+                           f"got shape {heights.shape}")
+    if heights.size > options.max_input_cells:
+        raise TerrainError(f"height map has {heights.size} cells, more than the limit of "
+                           f"{options.max_input_cells} (formulation.height_map.max_input_cells)")
+    if not (np.isfinite(resolution) and resolution > 0.0):
+        raise TerrainError(f"height map resolution must be positive, got {resolution}")
+    if not np.all(np.isfinite(origin)):
+        raise TerrainError("height map origin must be finite")
+    known = np.isfinite(heights)
+    if not known.any():
+        raise TerrainError("height map has no known cell (all NaN)")
+    unknown_fraction = 1.0 - known.mean()
+    if unknown_fraction > options.max_unknown_fraction:
+        raise TerrainError(f"height map is {100 * unknown_fraction:.0f}% unknown, more than "
+                           f"{100 * options.max_unknown_fraction:.0f}% allowed")
+    return float(unknown_fraction)
+
+
 class GridTerrain(Terrain):
     """A terrain from a regular grid of heights."""
 
     def __init__(self, heights: np.ndarray, resolution: float, origin: tuple[float, float],
                  options: GridOptions):
         heights = np.asarray(heights, dtype=float)
-        if heights.ndim != 2 or heights.shape[0] < 4 or heights.shape[1] < 4:
-            raise TerrainError(f"height map must be a 2-D grid of at least 4 x 4 cells, "
-                               f"got shape {heights.shape}")
-        if heights.size > options.max_input_cells:
-            raise TerrainError(f"height map has {heights.size} cells, more than the limit of "
-                               f"{options.max_input_cells} (formulation.height_map.max_input_cells)")
-        if not (np.isfinite(resolution) and resolution > 0.0):
-            raise TerrainError(f"height map resolution must be positive, got {resolution}")
-        if not np.all(np.isfinite(origin)):
-            raise TerrainError("height map origin must be finite")
-        known = np.isfinite(heights)
-        if not known.any():
-            raise TerrainError("height map has no known cell (all NaN)")
-        unknown_fraction = 1.0 - known.mean()
-        if unknown_fraction > options.max_unknown_fraction:
-            raise TerrainError(f"height map is {100 * unknown_fraction:.0f}% unknown, more than "
-                               f"{100 * options.max_unknown_fraction:.0f}% allowed")
+        unknown_fraction = check_heights(heights, resolution, origin, options)
         self.raw = heights
         self.filled = _fill_unknown(heights)
         self.resolution = float(resolution)

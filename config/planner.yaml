@@ -52,6 +52,7 @@ simulator_node:
     plan_topic: /planner_node/plan
     forces_topic: /planner_node/contact_forces
     contact_speed: 1.0e-6               # m/s: the foot is in contact where it does not move
+    crop_margin: 1.0                    # m of height map kept around the plan for the checks
     robot:
       body_size: [0.3, 0.3, 0.55]
       mass: 80.0

@@ -99,52 +99,53 @@ def snapshots(task: Task, plan: Plan, path: Path, count: int = 12) -> None:
     plt.close(fig)
 
 
-def com_height(plan: Plan, sim: Trajectory, path: Path) -> None:
+def _time_plot(path: Path, title: str, ylabel: str, draw, legend: dict) -> None:
+    """A figure of curves over time: `draw(ax)` plots them; saved as PNG at `path`."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(sim.t, sim.com[:, 2], color="tab:blue", label="simulation (forces at the foot)")
-    ax.plot(plan.t, plan.com[:, 2], "r.--", markersize=4, linewidth=0.8, label="plan (knots)")
+    draw(ax)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("CoM z (m)")
-    ax.set_title(f"{plan.task}: CoM height")
-    ax.legend()
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(**legend)
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
     plt.close(fig)
+
+
+def com_height(plan: Plan, sim: Trajectory, path: Path) -> None:
+    def draw(ax):
+        ax.plot(sim.t, sim.com[:, 2], color="tab:blue", label="simulation (forces at the foot)")
+        ax.plot(plan.t, plan.com[:, 2], "r.--", markersize=4, linewidth=0.8, label="plan (knots)")
+    _time_plot(path, f"{plan.task}: CoM height", "CoM z (m)", draw, {})
 
 
 def complementarity(task: Task, plan: Plan, path: Path) -> None:
-    height = plan.foot[:, 2] - task.terrain.height(plan.foot[:, :2])
+    # height above the terrain, not counting drops below the lowest foothold (a gap's floor)
+    floor = np.maximum(task.terrain.height(plan.foot[:, :2]), plan.foot[plan.contact, 2].min())
+    height = plan.foot[:, 2] - floor
     force = np.linalg.norm(plan.force, axis=1)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(plan.t, force / max(force.max(), 1e-12), "b.-", label="|f| / max |f|")
-    ax.plot(plan.t, height / max(height.max(), 1e-12), "g.-", label="foot height / max")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("normalised")
-    ax.set_title(f"{plan.task}: complementarity of force and foot height")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
+
+    def draw(ax):
+        ax.plot(plan.t, force / max(force.max(), 1e-12), "b.-", label="|f| / max |f|")
+        ax.plot(plan.t, height / max(height.max(), 1e-12), "g.-", label="foot height / max")
+    _time_plot(path, f"{plan.task}: complementarity of force and foot height", "normalised",
+               draw, {})
 
 
 def quaternion(plan: Plan, sim: Trajectory, path: Path) -> None:
-    fig, ax = plt.subplots(figsize=(7, 4))
     sim_q = sim.quat_wxyz.copy()
     plan_q = plan.quat_wxyz.copy()
     # one sign per sample, matched to the plan, so that q and -q do not jump in the plot
     ref = np.array([plan_q[np.searchsorted(plan.t, t).clip(0, plan.n_knots - 1)] for t in sim.t])
     sim_q[np.sum(sim_q * ref, axis=1) < 0] *= -1
-    for i, name in enumerate("wxyz"):
-        color = f"C{i}"
-        ax.plot(sim.t, sim_q[:, i], color=color, label=f"{name} simulation")
-        ax.plot(plan.t, plan_q[:, i], ".", color=color, markersize=4, label=f"{name} plan")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("quaternion component")
-    ax.set_title(f"{plan.task}: orientation")
-    ax.legend(ncol=4, fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
+
+    def draw(ax):
+        for i, name in enumerate("wxyz"):
+            color = f"C{i}"
+            ax.plot(sim.t, sim_q[:, i], color=color, label=f"{name} simulation")
+            ax.plot(plan.t, plan_q[:, i], ".", color=color, markersize=4, label=f"{name} plan")
+    _time_plot(path, f"{plan.task}: orientation", "quaternion component", draw,
+               {"ncol": 4, "fontsize": 7})
 
 
 def write_all(task: Task, plan: Plan, sim: Trajectory, folder: Path) -> list[Path]:

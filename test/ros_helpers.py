@@ -49,7 +49,11 @@ def ros_context(domain_id: int):
 
 @contextmanager
 def spinning(context: Context, nodes: list[Node], threads: int = 4):
-    executor = MultiThreadedExecutor(num_threads=threads, context=context)
+    """Spin `nodes` in a background thread; threads=1 is planner_node's own executor kind."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = (SingleThreadedExecutor(context=context) if threads == 1
+                else MultiThreadedExecutor(num_threads=threads, context=context))
     for node in nodes:
         executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -144,23 +148,6 @@ class Probe(Node):
         return float(np.max(np.diff(ticks)) - self.period) if ticks.size > 1 else float("inf")
 
 
-@contextmanager
-def single_threaded(context: Context, nodes: list[Node]):
-    """The planner_node main() executor: one thread for all callbacks."""
-    from rclpy.executors import SingleThreadedExecutor
-
-    executor = SingleThreadedExecutor(context=context)
-    for node in nodes:
-        executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
-        yield executor
-    finally:
-        executor.shutdown(timeout_sec=5.0)
-        thread.join(5.0)
-
-
 def final_states(states: list[dict]) -> dict[int, list[str]]:
     """request id -> its non-'solving' states."""
     out: dict[int, list[str]] = {}
@@ -168,3 +155,9 @@ def final_states(states: list[dict]) -> dict[int, list[str]]:
         if "request" in s and s["state"] != "solving":
             out.setdefault(int(s["request"]), []).append(s["state"])
     return out
+
+
+def node_env(domain: int) -> dict[str, str]:
+    """Environment of a node process on its own ROS domain, local discovery only."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1",
+                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")

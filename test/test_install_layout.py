@@ -43,12 +43,17 @@ def install(tmp_path_factory):
     return work, sourced
 
 
-def test_install_space_has_the_ament_layout(install):
-    work, env = install
-    prefix = subprocess.run(
+def package_prefix(env: dict) -> str:
+    """What `ros2 run` does first: ask the ament index where the package is installed."""
+    return subprocess.run(
         [sys.executable, "-c", "from ament_index_python.packages import get_package_prefix;"
          "print(get_package_prefix('hopper_planner'))"],
         env=env, capture_output=True, text=True, check=True).stdout.strip()
+
+
+def test_install_space_has_the_ament_layout(install):
+    work, env = install
+    prefix = package_prefix(env)
     assert Path(prefix) == work / "install" / "hopper_planner"
     share = Path(prefix) / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / "hopper_planner").is_file()
@@ -62,14 +67,10 @@ def test_install_space_has_the_ament_layout(install):
 
 def test_installed_planner_node_answers_over_dds(install):
     work, env = install
-    prefix = subprocess.run(
-        [sys.executable, "-c", "from ament_index_python.packages import get_package_prefix;"
-         "print(get_package_prefix('hopper_planner'))"],
-        env=env, capture_output=True, text=True, check=True).stdout.strip()
-    node_env = dict(env, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1",
-                    ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    prefix = package_prefix(env)
     process = subprocess.Popen([str(Path(prefix) / "lib" / "hopper_planner" / "planner_node")],
-                               env=node_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               env=dict(env, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1",
+                                        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, cwd=work)
     try:
         with ros_context(DOMAIN) as context:

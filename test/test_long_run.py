@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from hopper_planner.ros import conversions as conv
-from ros_helpers import Client, flat_grid, ros_context, spinning, wait_for
+from ros_helpers import Client, node_env, flat_grid, ros_context, spinning, wait_for
 
 DOMAIN = 64
 PLANS = 100
@@ -26,8 +26,7 @@ def usage(pid: int) -> dict[str, int]:
 
 @pytest.fixture(scope="module")
 def processes():
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1",
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = node_env(DOMAIN)
     procs = {name: subprocess.Popen([str(BIN / name)], env=env, stdout=subprocess.PIPE,
                                     stderr=subprocess.STDOUT, text=True)
              for name in ("planner_node", "simulator_node")}

@@ -143,3 +143,42 @@ def test_somersault_turns_through_pi_about_x(solved):
     assert turned[mid - 1] == pytest.approx(np.pi, abs=1e-3)
     assert np.abs(rel[:, 1:]).max() < 0.05  # about x, not another axis
     assert np.max(np.linalg.norm(rel, axis=1)) <= task.schedule.max_turn_per_interval + 1e-6
+
+
+def test_force_cost_picks_a_gentler_feasible_plan(solved, planner):
+    """The objective's force term (the paper's future work) lowers the force it weighs."""
+    import dataclasses
+
+    task, plain = solved["gap"]
+    weighted = planner.plan(task.replace(cost=dataclasses.replace(task.cost, force=1.0)))
+    assert weighted.solver.success, weighted.solver.message
+
+    def effort(plan):
+        f2 = np.sum((plan.force / task.robot.weight) ** 2, axis=1)
+        return float(np.sum((f2[:-1] + f2[1:]) / 2 * plan.dt))
+
+    assert weighted.solver.objective > 0.0 and plain.solver.objective == 0.0
+    assert effort(weighted) < effort(plain)
+
+
+def test_failed_ipopt_status_is_reported_with_the_largest_violation(solved):
+    """Whatever IPOPT returns short of success (here a restoration failure) becomes a failed
+    plan whose message names the status and the worst constraint."""
+    from hopper_planner.formulation import Formulation
+    from hopper_planner.initial_guess import build_initial_guess
+    from hopper_planner.planner import extract_plan
+    from hopper_planner.solver import SolveOutcome
+    import casadi as ca
+
+    task, _ = solved["gap"]
+    form = Formulation(task)
+    x0 = build_initial_guess(form, task)
+    g = ca.Function("g", [form.variables.vector(), form.parameter_vector()],
+                    [form.constraints.vector()])(x0, form.parameter_values(task))
+    outcome = SolveOutcome(x=x0, g=np.asarray(g).ravel(), status="Restoration_Failed",
+                           ipopt_success=False, iterations=17, solve_time_s=0.1, objective=0.0,
+                           stopped=False)
+    plan = extract_plan(form, task, outcome, build_time=0.5)
+    assert not plan.solver.success
+    assert "Restoration_Failed" in plan.solver.message
+    assert plan.solver.max_violation > 1e-3 and plan.solver.worst_constraint in plan.solver.message

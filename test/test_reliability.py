@@ -14,8 +14,7 @@ from sensor_msgs.msg import PointCloud2, PointField
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.planner_node import PlannerNode
 from hopper_planner.ros.simulator_node import SimulatorNode
-from ros_helpers import (Client, Probe, final_states, flat_grid, ros_context, single_threaded,
-                         spinning, wait_for)
+from ros_helpers import Client, Probe, final_states, flat_grid, ros_context, spinning, wait_for
 
 DOMAIN = 63
 TIMEOUT = 90.0
@@ -29,7 +28,7 @@ def system():
         probe = Probe(context)
         simulator = SimulatorNode(context=context)
         client = Client(context)
-        with single_threaded(context, [planner, probe]), spinning(context, [simulator, client]):
+        with spinning(context, [planner, probe], threads=1), spinning(context, [simulator, client]):
             client.send_map(flat_grid(height=GOOD_HEIGHT))
             assert wait_for(lambda: planner._grid is not None, 10.0)
             client.send_goal(0.0, 0.9, 0.0)  # warm-up: compiles the NLP for this map
@@ -99,12 +98,13 @@ def test_bad_input_gets_a_failed_status_saying_why(system, name):
 
 def test_after_bad_input_the_last_good_inputs_still_plan(system):
     planner, probe, client = system
-    start = len(client.states())
+    start, plans = len(client.states()), client.count("plan")
     since = time.monotonic()
     client.send_goal(0.0, 0.5, 0.0)
     assert wait_for(lambda: any(s["state"] in ("succeeded", "failed") for s in client.states()[start:]),
                     TIMEOUT)
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+    assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
     end = client.last("plan").points[-1].transforms[0].translation
     # the plateau of the last good map, not any refused one; the start from parameters
     assert end.z == pytest.approx(GOOD_HEIGHT + 1.1, abs=1e-6)

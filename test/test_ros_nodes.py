@@ -29,17 +29,35 @@ def _finished(client, start):
     return lambda: any(s.get("state") in ("succeeded", "failed") for s in client.states()[start:])
 
 
+def test_without_a_height_map_it_plans_on_the_default_task_terrain(system):
+    planner, _, client = system
+    assert planner._grid is None
+    client.send_goal(0.0, 0.9, 0.0)
+    assert wait_for(_finished(client, 0), TIMEOUT), client.states()
+    assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+    assert wait_for(lambda: client.count("plan") == 1 and client.count("verdict") == 1, TIMEOUT)
+    foot = np.array([[p.transforms[1].translation.y, p.transforms[1].translation.z]
+                     for p in client.last("plan").points])
+    # default_task is the obstacle: the foot passes its 0.55 m ridge at y = 0
+    crossing = np.searchsorted(foot[:, 0], 0.0)
+    a, b = foot[crossing - 1], foot[crossing]
+    assert a[1] + (b[1] - a[1]) * (0.0 - a[0]) / (b[0] - a[0]) >= 0.55
+    assert conv.status_values(client.last("verdict"))["feasible"] == "True"
+
+
 def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
     planner, _, client = system
     grid = scenario_grid("obstacle", 0.02, (-0.6, 0.6), (-2.2, 1.7))
     client.send_map(grid)
     assert wait_for(lambda: planner._grid is not None, 10.0)
+    start, counts = len(client.states()), {k: client.count(k) for k in client.got}
     client.send_goal(0.0, 0.9, 0.0)  # z = 0: stand there
-    assert wait_for(_finished(client, 0), TIMEOUT), client.states()
-    states = client.states()
+    assert wait_for(_finished(client, start), TIMEOUT), client.states()
+    states = client.states()[start:]
     assert [s["state"] for s in states] == ["solving", "succeeded"], states
     assert float(states[-1]["max_violation"]) <= 5e-5
-    assert wait_for(lambda: client.count("verdict") >= 1, TIMEOUT)
+    outputs = ("plan", "forces", "com_path", "foot_path", "markers", "verdict", "simulated_path")
+    assert wait_for(lambda: all(client.count(k) == counts[k] + 1 for k in outputs), TIMEOUT)
     plan, forces = client.last("plan"), client.last("forces")
     com_path, foot_path, markers = client.last("com_path"), client.last("foot_path"), client.last("markers")
     # one plan stamp and frame on every output
@@ -59,7 +77,6 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
     verdict = conv.status_values(client.last("verdict"))
     assert verdict["state"] == "OK" and verdict["feasible"] == "True", verdict
     assert float(verdict["com_rmse_z"]) < 1e-3 and float(verdict["max_theta_rad"]) < 0.35
-    assert client.count("simulated_path") >= 1
     # the foot clears the ridge between knots on the published plan
     foot = np.array([[p.transforms[1].translation.y, p.transforms[1].translation.z] for p in plan.points])
     crossing = np.searchsorted(foot[:, 0], 0.0)
@@ -68,9 +85,15 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
 
 
 def test_second_goal_preempts_the_running_solve(system):
-    _, _, client = system
+    planner, _, client = system
+    # the same map again is a new terrain for the node: the first goal must compile its NLP
+    # (about a second), so the second goal certainly arrives while the first one runs
+    version = planner._grid_version
+    client.send_map(scenario_grid("obstacle", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
+    assert wait_for(lambda: planner._grid_version == version + 1, 10.0)
     start, plans = len(client.states()), client.count("plan")
     client.send_goal(0.0, 0.5, 0.0)
+    assert wait_for(lambda: any(s["state"] == "solving" for s in client.states()[start:]), 30.0)
     client.send_goal(0.0, 0.9, 1.15)
     assert wait_for(lambda: any(s.get("state") == "succeeded" for s in client.states()[start:]), TIMEOUT)
     assert wait_for(lambda: client.count("plan") > plans, 5.0)
@@ -87,11 +110,12 @@ def test_goal_orientation_is_used_when_asked(system):
     from rclpy.parameter import Parameter
     assert planner.set_parameters([Parameter("use_goal_orientation", value=True)])[0].successful
     try:
-        start = len(client.states())
+        start, plans = len(client.states()), client.count("plan")
         yaw = Q.from_axis_angle([0, 0, 1], np.pi / 2 + 0.3)
         client.send_goal(0.0, 0.9, 0.0, q=yaw)
         assert wait_for(_finished(client, start), TIMEOUT)
         assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+        assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
         r = client.last("plan").points[-1].transforms[0].rotation
         assert Q.angle_between(np.array([r.w, r.x, r.y, r.z]), yaw) < 1e-3
     finally:

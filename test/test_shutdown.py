@@ -10,7 +10,7 @@ from pathlib import Path
 from rclpy.parameter import Parameter
 
 from hopper_planner.ros.planner_node import PlannerNode
-from ros_helpers import Client, flat_grid, ros_context, spinning, wait_for
+from ros_helpers import Client, node_env, flat_grid, ros_context, spinning, wait_for
 
 BIN = Path(sys.executable).parent
 # with force gains capped at 0.1 (0.4 m g of normal force) the robot cannot carry its weight:
@@ -42,8 +42,7 @@ def test_destroying_the_node_during_a_solve_stops_the_worker():
 
 
 def test_sigint_during_a_solve_exits_cleanly():
-    env = dict(os.environ, ROS_DOMAIN_ID="66", PYTHONUNBUFFERED="1",
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = node_env(66)
     process = subprocess.Popen([str(BIN / "planner_node"), "--ros-args", "-p",
                                 f"{SLOW[0]}:={SLOW[1]}"], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)

@@ -33,6 +33,7 @@ DESCRIPTIONS = {
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
+    "crop_margin": "metres of height map kept around a plan for its checks",
 }
 TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial")
 
@@ -187,3 +188,26 @@ class TerrainCache:
         while len(self._items) > self.size:
             self._items.popitem(last=False)
         return terrain
+
+
+def run_node(node_class: type, args: Optional[list[str]] = None) -> None:
+    """The console-script main of a node: spin until Ctrl-C or an external shutdown, then
+    stop its worker and shut rclpy down (no traceback for a configuration error either)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except HopperPlannerError as error:
+        print(f"{node_class.__name__}: error: {error}")
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

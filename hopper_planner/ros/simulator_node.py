@@ -10,10 +10,8 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
@@ -29,7 +27,6 @@ from hopper_planner.validation import Verdict, validate
 
 NODE = "simulator_node"
 VERDICT_NAME = "hopper_planner: simulated plan"
-_CROP_MARGIN = 1.0  # m of height map kept around the plan
 
 
 @dataclass
@@ -45,8 +42,9 @@ class Settings:
 def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
-    if not values["contact_speed"] > 0:
-        raise HopperPlannerError("contact_speed: must be > 0")
+    for name in ("contact_speed", "crop_margin"):
+        if not values[name] > 0:
+            raise HopperPlannerError(f"{name}: must be > 0")
     base = common.task_data(common.base_task_data(values["default_task"]), values)
     return Settings(values=values, base=base, trial=task_from_dict(base, name="default"))
 
@@ -142,7 +140,7 @@ class SimulatorNode(Node):
         terrain = settings.trial.terrain
         if grid is not None:
             window = common.crop_grid(grid, np.concatenate([plan.com[:, :2], plan.foot[:, :2]]),
-                                      _CROP_MARGIN, _CROP_MARGIN)
+                                      settings["crop_margin"], settings["crop_margin"])
             terrain = self._terrains.get(version, window, settings.trial.formulation.height_map)
         return task_from_dict(data, name="message", terrain=terrain)
 
@@ -169,21 +167,7 @@ def verdict_values(verdict: Verdict) -> dict[str, str]:
 
 
 def main(args: Optional[list[str]] = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimulatorNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except HopperPlannerError as error:
-        print(f"simulator_node: error: {error}")
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    common.run_node(SimulatorNode, args)
 
 
 if __name__ == "__main__":

@@ -74,7 +74,10 @@ class Terrain(abc.ABC):
         """Evaluate ``surface`` or ``envelope`` at numpy points (..., 2) -> (...)."""
         xy = np.asarray(xy, dtype=float)
         flat = xy.reshape(-1, 2)
-        sym = ca.SX.sym("xy", 2)
-        expr = self.surface(sym) if kind == "surface" else self.envelope(sym, dilation)
-        fun = ca.Function(kind, [sym], [expr]).map(flat.shape[0])
-        return np.asarray(fun(flat.T)).reshape(xy.shape[:-1])
+        cache = self.__dict__.setdefault("_numeric_functions", {})
+        key = (kind, float(dilation))
+        if key not in cache:  # tracing the expression costs more than evaluating it
+            sym = ca.SX.sym("xy", 2)
+            expr = self.surface(sym) if kind == "surface" else self.envelope(sym, dilation)
+            cache[key] = ca.Function(kind, [sym], [expr])
+        return np.asarray(cache[key].map(flat.shape[0])(flat.T)).reshape(xy.shape[:-1])

@@ -51,6 +51,8 @@ formulation:
     max_input_cells: 1000000             # larger maps are refused outright (memory and time bound)
     max_unknown_fraction: 0.5            # share of NaN cells tolerated
     map_margin: 0.3                      # positions stay this far inside a gridded map
+    gap_depth: 0.3                       # a run of terrain this far below the ground on both sides ...
+    gap_width_max: 1.5                   # ... within this distance, on the start-goal line, is a gap
 
 guess:                                   # automatic initial guess ("linearly spaced", Section III)
   flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way

@@ -62,11 +62,11 @@ def assign_gaps(task: Task) -> list[GapAssignment]:
     Automatic choice: contact locations spaced evenly from start to goal (the initial guess);
     each gap goes to the flight whose straight path crosses the gap's middle.
     """
-    bands = task.terrain.gaps()
-    if not bands:
-        return []
     c0 = np.asarray(task.initial.com[:2])
     cf = np.asarray(task.goal.com[:2])
+    bands = task.terrain.gaps_along(c0, cf)
+    if not bands:
+        return []
     n = task.schedule.steps
     out = []
     explicit = {g.gap: g.flight_phase for g in (task.constraints.gap_crossings or [])}
@@ -300,6 +300,16 @@ class Formulation:
         for k in range(ph.n_knots):  # (h) eq. (6), also at knot 0: the initial foot is free
             C.add("kinematic_box", relative(self.quat[k], self.foot[k], self.com[k]),
                   lower, upper, k)
+        # and at every interval's midpoint of the interpolated motion (CoM and foot linear,
+        # orientation by slerp), where fast turns would otherwise swing the foot out of the box
+        midpoint = self._function(
+            "leg_in_body_midpoint", lambda qa, b, pa, pb, ca_, cb: Q.rotate_inverse(
+                Q.multiply(qa, Q.half_turn(Q.cayley(b))), (pa + pb - ca_ - cb) / 2.0),
+            (4, 3, 3, 3, 3, 3))
+        for k in range(ph.n_intervals):
+            C.add("kinematic_box_midpoint", midpoint(self.quat[k], self.beta[k], self.foot[k],
+                                                     self.foot[k + 1], self.com[k],
+                                                     self.com[k + 1]), lower, upper, k)
 
     # -- (g) and between-knot clearance ------------------------------------------------------
     def _clearance(self) -> None:

@@ -60,6 +60,14 @@ def cayley_inverse(alpha: Any) -> Any:
     return B.stack([x / (1.0 + w), y / (1.0 + w), z / (1.0 + w)])
 
 
+def half_turn(alpha: Any) -> Any:
+    """The quaternion of half the rotation of unit quaternion α (α_s > -1): (1 + α)/|1 + α|,
+    i.e. the slerp midpoint of the identity and α."""
+    w, x, y, z = B.split(alpha, 4)
+    norm = B.sqrt((1.0 + w) ** 2 + x * x + y * y + z * z)
+    return B.stack([(1.0 + w) / norm, x / norm, y / norm, z / norm])
+
+
 def from_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     """Unit quaternion of a turn by `angle` (rad) about `axis` (3,), returned with shape (4,)."""
     axis = np.asarray(axis, dtype=float)

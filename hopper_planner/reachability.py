@@ -52,7 +52,8 @@ def max_travel(task: "Task") -> float:
     r, s = task.robot, task.schedule
     reach = leg_reach(task)
     a_h = 4.0 * r.force_gain_max * r.friction_coefficient * r.gravity
-    speed2 = float(np.dot(task.initial.velocity[:2], task.initial.velocity[:2]))
+    with np.errstate(over="ignore"):  # absurd speeds give an infinite bound, not a warning
+        speed2 = float(np.dot(task.initial.velocity[:2], task.initial.velocity[:2]))
     total = 0.0
     for j in range(s.steps):
         total += 2.0 * reach

@@ -203,7 +203,7 @@ def check_task(task: Task) -> None:
         if c.flight_phase >= n_flights:
             raise TaskError(f"constraints.orientation[{i}].flight_phase",
                             f"there are only {n_flights} flight phases (numbered from 0)")
-    gaps = task.terrain.gaps()
+    gaps = task.terrain.gaps_along(np.asarray(task.initial.com[:2]), np.asarray(task.goal.com[:2]))
     for i, g in enumerate(task.constraints.gap_crossings or []):
         if g.gap >= len(gaps):
             raise TaskError(f"constraints.gap_crossings[{i}].gap",

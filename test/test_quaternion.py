@@ -59,3 +59,12 @@ def test_slerp_ends_and_midpoint(rng):
     assert np.allclose(Q.angle_between(path[0], a), 0, atol=1e-7)
     assert np.allclose(Q.angle_between(path[2], b), 0, atol=1e-7)
     assert np.isclose(Q.angle_between(path[1], a), 0.6)
+
+
+def test_half_turn_is_the_slerp_midpoint(rng):
+    for _ in range(100):
+        beta = rng.normal(scale=0.4, size=3)
+        alpha = Q.cayley(beta / max(1.0, 1.01 * np.linalg.norm(beta)))  # turns under pi
+        half = Q.half_turn(alpha)
+        assert np.allclose(Q.multiply(half, half), alpha)
+        assert np.isclose(Q.rotation_angle(half), Q.rotation_angle(alpha) / 2)

@@ -132,3 +132,23 @@ def test_invalid_parameter_is_refused_with_a_reason(system):
     assert not result.successful and "knots_per_phase" in result.reason
     result = planner.set_parameters([Parameter("default_task", value="volcano")])[0]
     assert not result.successful and "volcano" in result.reason
+
+
+def test_gap_in_a_height_map_is_found_and_leapt(system):
+    """The paper models the gap in the formulation; on a height map the node finds it itself
+    (terrain far below the ground on both sides along the way) and keeps footholds out."""
+    planner, _, client = system
+    version = planner._grid_version
+    client.send_map(scenario_grid("gap", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
+    assert wait_for(lambda: planner._grid_version == version + 1, 10.0)
+    start, plans, verdicts = len(client.states()), client.count("plan"), client.count("verdict")
+    client.send_goal(0.0, 0.9, 0.0)
+    assert wait_for(_finished(client, start), TIMEOUT)
+    assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+    assert wait_for(lambda: client.count("plan") == plans + 1 and client.count("verdict") == verdicts + 1,
+                    TIMEOUT)
+    plan = conv.plan_from_messages(client.last("plan"), client.last("forces"), 1e-6)
+    holds = plan.foot[plan.contact, 1]
+    assert np.all((holds < -0.5) | (holds > 0.5)) and holds.min() < -0.5 < 0.5 < holds.max()
+    assert plan.foot[:, 2].min() > -1e-6  # never below the ground, let alone in the gap
+    assert conv.status_values(client.last("verdict"))["feasible"] == "True"

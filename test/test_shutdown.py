@@ -26,13 +26,14 @@ def test_destroying_the_node_during_a_solve_stops_the_worker():
     with ros_context(65) as context:
         planner = PlannerNode(context=context, parameter_overrides=[Parameter(SLOW[0], value=SLOW[1])])
         client = Client(context)
-        with spinning(context, [planner, client]):
+        with spinning(context, [planner, client]) as executor:
             client.send_map(flat_grid())
             assert wait_for(lambda: planner._grid is not None, 10.0)
             client.send_goal(0.0, 0.9, 0.0)
             assert wait_for(_solving(client), 30.0)
             time.sleep(1.2)  # past the NLP build, inside IPOPT
             assert planner.worker.busy
+            executor.remove_node(planner)
             start = time.monotonic()
             planner.destroy_node()
             elapsed = time.monotonic() - start

@@ -9,7 +9,8 @@ from hopper_planner.terrain.features import SmoothingOptions
 from hopper_planner.terrain.grid import GridOptions
 
 SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=20.0)
-GRID = GridOptions(max_cells=22500, max_unknown_fraction=0.5, max_input_cells=4_000_000)
+GRID = GridOptions(max_cells=22500, max_unknown_fraction=0.5, max_input_cells=4_000_000,
+                   gap_depth=0.3, gap_width_max=1.5)
 
 
 @pytest.mark.parametrize("width", [1e-4, 1e-2, 0.04])
@@ -115,7 +116,8 @@ def test_bad_grids_are_rejected_with_a_reason(heights, message):
 
 
 def test_oversized_grid_rejected_and_large_grid_reduced():
-    small = GridOptions(max_cells=400, max_unknown_fraction=0.5, max_input_cells=10_000)
+    small = GridOptions(max_cells=400, max_unknown_fraction=0.5, max_input_cells=10_000,
+                        gap_depth=0.3, gap_width_max=1.5)
     with pytest.raises(TerrainError, match="limit"):
         GridTerrain(np.zeros((101, 100)), 0.01, (0.0, 0.0), small)
     terrain = GridTerrain(np.zeros((90, 90)), 0.01, (0.0, 0.0), small)
@@ -133,3 +135,22 @@ def test_normal_frame_of_a_slope():
     assert np.allclose(n, np.array([-0.5, 0.0, 1.0]) / np.sqrt(1.25), atol=1e-9)
     assert np.allclose([n @ t1, n @ t2, t1 @ t2], 0.0, atol=1e-12)
     assert np.allclose([np.linalg.norm(t1), np.linalg.norm(t2)], 1.0)
+
+
+def _sampled(features, res=0.02):
+    terrain = FeatureTerrain(0.0, features, SMOOTHING)
+    xs, ys = np.arange(-0.6, 0.6 + 1e-9, res), np.arange(-2.2, 1.7 + 1e-9, res)
+    gx, gy = np.meshgrid(xs, ys)
+    return GridTerrain(terrain.height(np.stack([gx, gy], -1)), res, (xs[0], ys[0]), GRID)
+
+
+def test_gaps_are_found_on_a_gridded_map_along_the_way():
+    grid = _sampled(FEATURES[1])  # the paper's gap: -0.5 < y < 0.5, 3 m deep
+    (band,) = grid.gaps_along(np.array([0.0, -1.4]), np.array([0.0, 0.9]))
+    assert band.direction == pytest.approx((0.0, 1.0))
+    assert band.start == pytest.approx(-0.5, abs=0.03) and band.end == pytest.approx(0.5, abs=0.03)
+    (back,) = grid.gaps_along(np.array([0.0, 0.9]), np.array([0.0, -1.4]))
+    assert back.direction == pytest.approx((0.0, -1.0))
+    assert back.start == pytest.approx(-0.5, abs=0.03) and back.end == pytest.approx(0.5, abs=0.03)
+    assert grid.gaps_along(np.array([0.0, -2.0]), np.array([0.0, -1.0])) == []
+    assert _sampled(FEATURES[0]).gaps_along(np.array([0.0, -1.4]), np.array([0.0, 0.9])) == []

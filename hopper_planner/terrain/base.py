@@ -58,6 +58,10 @@ class Terrain(abc.ABC):
         """Bands the foot must not land in (gaps of an analytic terrain)."""
         return []
 
+    def gaps_along(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[GapBand]:
+        """Gaps a walk from start (2,) to goal (2,) may have to cross; by default all gaps."""
+        return self.gaps()
+
     def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
         """Unit normal n and tangents t1, t2 of the smooth surface at xy (CasADi 2-vector)."""
         sym = ca.SX.sym("xy", 2)

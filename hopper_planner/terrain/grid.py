@@ -23,18 +23,20 @@ from scipy import ndimage
 
 from hopper_planner.errors import TerrainError
 from hopper_planner.schema import spec
-from hopper_planner.terrain.base import Terrain
+from hopper_planner.terrain.base import GapBand, Terrain
 
 _SPLINE_REACH = 2  # cells: a cubic B-spline value mixes coefficients up to 2 cells away
 
 
 @dataclass(frozen=True)
 class GridOptions:
-    """Limits for gridded maps (``formulation.height_map``)."""
+    """Limits for gridded maps and their gap detection (``formulation.height_map``)."""
 
     max_cells: int = field(metadata=spec(gt=0))
     max_unknown_fraction: float = field(metadata=spec(ge=0.0, le=1.0))
     max_input_cells: int = field(metadata=spec(gt=0))
+    gap_depth: float = field(metadata=spec(gt=0.0))
+    gap_width_max: float = field(metadata=spec(gt=0.0))
 
 
 def _fill_unknown(heights: np.ndarray) -> np.ndarray:
@@ -119,6 +121,40 @@ class GridTerrain(Terrain):
 
     def is_flat(self) -> bool:
         return bool(np.ptp(self.filled) == 0.0)
+
+    def gaps_along(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[GapBand]:
+        """Gaps on the straight line from start to goal: runs of the terrain lying more than
+        ``gap_depth`` below the high ground on *both* sides within ``gap_width_max``."""
+        start, goal = np.asarray(start_xy, float), np.asarray(goal_xy, float)
+        length = float(np.linalg.norm(goal - start))
+        step = self.resolution / 2.0
+        if length < step:
+            return []
+        u = (goal - start) / length
+        window = int(np.ceil(self.options.gap_width_max / step))
+        s = np.arange(-window * step, length + (window + 1) * step, step)
+        h = self.height(start[None, :] + s[:, None] * u[None, :])
+        padded = np.pad(h, window, mode="edge")
+        views = np.lib.stride_tricks.sliding_window_view(padded, window + 1)
+        behind = views[:h.size].max(axis=1)            # max over [i - window, i]
+        ahead = views[window:window + h.size].max(axis=1)  # max over [i, i + window]
+        deep = h < np.minimum(behind, ahead) - self.options.gap_depth
+        bands, i = [], 0
+        offset = float(u @ start)
+        while i < deep.size:
+            if not deep[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < deep.size and deep[j + 1]:
+                j += 1
+            # the edges lie between the last high and the first deep sample; the samples
+            # beyond start and goal only tell the ground there, a gap must be between them
+            if 0.0 < (s[i] + s[j]) / 2.0 < length:
+                bands.append(GapBand((float(u[0]), float(u[1])), offset + s[i] - step,
+                                     offset + s[j] + step))
+            i = j + 1
+        return bands
 
     def height(self, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)

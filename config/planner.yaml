@@ -15,7 +15,7 @@ planner_node:
     markers:
       snapshots: 10                     # body boxes drawn along the plan
       force_scale: 0.0002               # m per N for force arrows
-      max_terrain_points: 10000
+      max_terrain_points: 3000          # terrain cubes in ~/markers (serialising many costs time)
     robot:                              # Table I (see config/defaults.yaml)
       body_size: [0.3, 0.3, 0.55]
       mass: 80.0

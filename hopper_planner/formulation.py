@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -87,27 +87,15 @@ def assign_gaps(task: Task) -> list[GapAssignment]:
     return out
 
 
-@dataclass
-class KnotSymbols:
-    """Symbolic per-knot quantities, for building outputs and costs."""
-
-    com: list
-    quat: list
-    foot: list
-    force: list
-    dt: list
-    alpha: list
-
-
 class Formulation:
     """Builds the NLP of a task. After construction: ``variables``, ``constraints``,
-    ``objective`` and ``knots`` (symbolic knot quantities)."""
+    ``objective``, and the symbolic knot quantities ``com``, ``quat``, ``foot``, ``force``,
+    ``dt``, ``alpha`` (lists over knots or intervals)."""
 
-    def __init__(self, task: Task, symbolic: str = "SX"):
+    def __init__(self, task: Task):
         self.task = task
         self.phases: PhaseSchedule = task.phases
-        self.sym = {"SX": ca.SX, "MX": ca.MX}[symbolic]
-        self.variables = Variables(kind=self.sym)
+        self.variables = Variables()
         self.constraints = Constraints()
         self._parameters: list[tuple[str, ca.SX, Callable[[Task], np.ndarray]]] = []
         self._functions: dict[str, ca.Function] = {}
@@ -131,18 +119,16 @@ class Formulation:
         return self._functions[name]
 
     def _envelope(self, xy, dilation: float):
-        fun = self._function(
-                             "envelope_" + str(int(round(dilation * 1e6))),
-                             lambda p: self.task.terrain.envelope(p, dilation), (2,))
-        return fun(xy)
+        name = f"envelope_{int(round(dilation * 1e6))}"  # CasADi names: letters, digits, _
+        return self._function(name, lambda p: self.task.terrain.envelope(p, dilation), (2,))(xy)
 
     def _surface(self, xy):
         return self._function("surface", self.task.terrain.surface, (2,))(xy)
 
     # -- parameters: what may change between solves of one structure -------------------------
-    def _parameter(self, name: str, size: int, value) -> ca.SX:
+    def _parameter(self, name: str, size: int) -> ca.SX:
         """A named NLP parameter (initial state, goal orientation) and how a task fills it."""
-        sym = self.sym.sym(name, size)
+        sym = ca.SX.sym(name, size)
         section, key = ("goal", "orientation") if name == "goal_orientation" else (
             "initial", name.removeprefix("initial_"))
         self._parameters.append((name, sym, lambda task, s=section, k=key:
@@ -175,7 +161,7 @@ class Formulation:
         lo3 = [xy_lo[0], xy_lo[1], -ca.inf]
         hi3 = [xy_hi[0], xy_hi[1], ca.inf]
         self.com_vars = V.add("com", n_int, 3, lo3, hi3)
-        self.quat_vars = V.add("quat", n_int, 4, -1.1, 1.1)
+        self.quat_vars = V.add("quat", n_int, 4, -ca.inf, ca.inf)  # unit by the Cayley update
         self.beta = V.add("beta", n_int, 3, -ca.inf, ca.inf)
         self.dt = V.add("dt", n_int, 1, s.dt_min, s.dt_max)
         self.gamma = V.add("gamma", len(ph.contact_set), _N_RAYS, 0.0, r.force_gain_max)
@@ -183,8 +169,8 @@ class Formulation:
         self.flight_foot = V.add("flight_foot", len(ph.flight_set), 3, lo3, hi3)
         self.limb_velocity = V.add("limb_velocity", len(ph.flight_intervals), 3, -ca.inf, ca.inf)
 
-        c0 = self._parameter("initial_com", 3, t.initial.com)
-        q0 = self._parameter("initial_orientation", 4, t.initial.orientation)
+        c0 = self._parameter("initial_com", 3)
+        q0 = self._parameter("initial_orientation", 4)
         self.com = [c0] + self.com_vars
         self.quat = [q0] + self.quat_vars
         self.alpha = [Q.cayley(b) for b in self.beta]
@@ -197,9 +183,8 @@ class Formulation:
         extent = self.task.terrain.extent()
         if extent is None:
             return [-ca.inf, -ca.inf], [ca.inf, ca.inf]
-        spline_extent = getattr(self.task.terrain, "spline_extent", lambda: extent)()
         m = self.task.formulation.height_map.map_margin
-        x0, x1, y0, y1 = spline_extent
+        x0, x1, y0, y1 = self.task.terrain.valid_extent()
         return [x0 + m, y0 + m], [x1 - m, y1 - m]
 
     def _forces(self) -> list:
@@ -249,7 +234,7 @@ class Formulation:
             right_t.append(tp)
             C.add("quaternion_update", update(q[k], q[k + 1], self.beta[k]), 0.0, 0.0, k)
         # (13): m ċ_0 = p⁺_0
-        v0 = self._parameter("initial_velocity", 3, t.initial.velocity)
+        v0 = self._parameter("initial_velocity", 3)
         C.add("translation_initial", v0 - I.translational_momentum_after(
             m, g, c[0], c[1], h[0], left_f[0]) / m, 0.0, 0.0, 0)
         # (12): p⁻_k = p⁺_k
@@ -262,7 +247,7 @@ class Formulation:
             C.add("translation", del_translation(c[k - 1], c[k], c[k + 1], h[k - 1], h[k],
                                                  right_f[k - 1], left_f[k]), 0.0, 0.0, k)
         # (16): I ω_0 + F⁻_0 = P⁺(α_0, h_0)
-        w0 = inertia * self._parameter("initial_angular_velocity", 3, t.initial.angular_velocity)
+        w0 = inertia * self._parameter("initial_angular_velocity", 3)
         C.add("rotation_initial", (w0 + left_t[0] - I.body_momentum_after(
             inertia, self.alpha[0], h[0])) / i_max, 0.0, 0.0, 0)
         # (14), corrected: P⁺(α_k) = P⁻(α_{k-1}) + F⁺_{k-1} + F⁻_k
@@ -283,7 +268,7 @@ class Formulation:
     # -- (d), (e), (h): contact, limb kinematics, kinematic box ------------------------------
     def _contact_and_limb(self) -> None:
         t, ph, C = self.task, self.phases, self.constraints
-        terrain, clearance = t.terrain, t.formulation.clearance
+        clearance = t.formulation.clearance
         for i, r in enumerate(self.stance):  # (d) eq. (2) at the landing knots
             C.add("foot_on_terrain", r[2] - self._surface(r[:2]), 0.0, 0.0,
                   ph.contact_phases[i].start)
@@ -365,7 +350,7 @@ class Formulation:
             turn = ca.DM(Q.from_axis_angle(c.axis_vector(), c.angle))
             self._orientation_target("orientation", knot, Q.multiply(turn, q0))
         if t.goal.orientation is not None:
-            goal = self._parameter("goal_orientation", 4, t.goal.orientation)
+            goal = self._parameter("goal_orientation", 4)
             self._orientation_target("goal_orientation", ph.n_intervals, goal)
         margin = t.formulation.clearance.gap_edge_margin
         for g in self.gap_assignments:
@@ -382,7 +367,7 @@ class Formulation:
     def _objective(self):
         t, ph = self.task, self.phases
         w = t.cost
-        total = self.sym(0.0)
+        total = ca.SX(0.0)
         if w.force > 0.0:
             weight = t.robot.weight
             for k in range(ph.n_knots):
@@ -395,8 +380,13 @@ class Formulation:
 
     # -- outputs -----------------------------------------------------------------------------
     def output_function(self) -> ca.Function:
-        """x -> (com (3, N+1), quat (4, N+1), foot (3, N+1), force (3, N+1), dt (1, N),
-        force impulses F⁻, F⁺ (3, N), torque impulses F⁻, F⁺ (3, N), α (4, N))."""
+        """(x, p) -> (com (3, N+1), quat (4, N+1), foot (3, N+1), force (3, N+1), dt (1, N),
+        force impulses F⁻, F⁺ (3, N), torque impulses F⁻, F⁺ (3, N), α (4, N)); built once."""
+        if "outputs" not in self._functions:
+            self._functions["outputs"] = self._outputs()
+        return self._functions["outputs"]
+
+    def _outputs(self) -> ca.Function:
         left_f, right_f, left_t, right_t = self.impulses
         return ca.Function("outputs", [self.variables.vector(), self.parameter_vector()], [
             ca.horzcat(*self.com), ca.horzcat(*self.quat), ca.horzcat(*self.foot),

@@ -23,7 +23,6 @@ class VariableBlock:
 class Variables:
     """Decision variables x with their bounds."""
 
-    kind: Any = ca.SX  # ca.SX or ca.MX
     symbols: list[Any] = field(default_factory=list)
     lower: list[np.ndarray] = field(default_factory=list)
     upper: list[np.ndarray] = field(default_factory=list)
@@ -32,7 +31,7 @@ class Variables:
 
     def add(self, name: str, rows: int, cols: int, lower: Any, upper: Any) -> list[Any]:
         """A block of `rows` variables of dimension `cols`; returns one column per row."""
-        sym = self.kind.sym(name, cols, rows)
+        sym = ca.SX.sym(name, cols, rows)
         self.symbols.append(ca.vec(sym))
         shape = (cols, rows)
         self.lower.append(np.broadcast_to(np.asarray(lower, float).reshape(-1, 1) if np.ndim(lower)

@@ -52,8 +52,7 @@ def max_travel(task: "Task") -> float:
     r, s = task.robot, task.schedule
     reach = leg_reach(task)
     a_h = 4.0 * r.force_gain_max * r.friction_coefficient * r.gravity
-    with np.errstate(over="ignore"):  # absurd speeds give an infinite bound, not a warning
-        speed2 = float(np.dot(task.initial.velocity[:2], task.initial.velocity[:2]))
+    speed2 = float(np.dot(task.initial.velocity[:2], task.initial.velocity[:2]))
     total = 0.0
     for j in range(s.steps):
         total += 2.0 * reach
@@ -65,6 +64,11 @@ def max_travel(task: "Task") -> float:
 
 def check_reachable(task: "Task") -> None:
     """Raise TaskError when the task's start or goal cannot be part of any plan."""
+    with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates fail, not warn
+        _check_reachable(task)
+
+
+def _check_reachable(task: "Task") -> None:
     c0 = np.asarray(task.initial.com)
     cf = np.asarray(task.goal.com)
     extent = task.terrain.extent()

@@ -90,6 +90,7 @@ class CompiledProblem:
             "mu_strategy": options.mu_strategy,
             "sb": "yes",
         }
+        form.output_function()  # built now, with the solver, not after every solve
         self.solver = ca.nlpsol("hopper", "ipopt", {"x": x, "p": p, "f": form.objective, "g": g},
                                 {"ipopt": ipopt, "print_time": False,
                                  "iteration_callback": self.callback,

@@ -75,6 +75,7 @@ class Client(Node):
         self.keep = keep  # 0: keep every message; n: only the last n of each topic
         self.lock = threading.Lock()
         self.counts: dict[str, int] = {}
+        self.arrivals: dict[str, list[float]] = {}  # time.monotonic() of each kept message
         self.got: dict[str, list] = {k: [] for k in
                                      ("status", "plan", "forces", "com_path", "foot_path",
                                       "markers", "verdict", "simulated_path")}
@@ -97,7 +98,9 @@ class Client(Node):
         def record(msg):
             with self.lock:
                 self.got[key].append(msg)
+                self.arrivals.setdefault(key, []).append(time.monotonic())
                 if self.keep and len(self.got[key]) > self.keep:
+                    del self.arrivals[key][0]
                     self.counts[key] = self.counts.get(key, 0) + 1
                     del self.got[key][0]
         return record
@@ -131,21 +134,6 @@ def flat_grid(x=(-0.8, 0.8), y=(-2.2, 1.8), res=0.04, height=0.0) -> conv.Height
     xs = np.arange(x[0], x[1] + 1e-9, res)
     ys = np.arange(y[0], y[1] + 1e-9, res)
     return conv.HeightGrid(np.full((ys.size, xs.size), height), res, (float(xs[0]), float(ys[0])))
-
-
-class Probe(Node):
-    """A 100 Hz timer on the planner's executor: the largest gap between its ticks beyond the
-    period is the worst time the executor could not serve a callback."""
-
-    def __init__(self, context: Context, period: float = 0.01):
-        super().__init__("latency_probe", context=context)
-        self.period = period
-        self.ticks: list[float] = []
-        self.create_timer(period, lambda: self.ticks.append(time.monotonic()))
-
-    def worst_latency(self, since: float) -> float:
-        ticks = np.array([t for t in self.ticks if t >= since])
-        return float(np.max(np.diff(ticks)) - self.period) if ticks.size > 1 else float("inf")
 
 
 def final_states(states: list[dict]) -> dict[int, list[str]]:

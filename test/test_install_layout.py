@@ -6,7 +6,6 @@ started, which is what `ros2 run hopper_planner planner_node` does. A client in 
 talks to it over DDS.
 """
 import os
-import shutil
 import signal
 import subprocess
 import sys

@@ -1,7 +1,5 @@
-"""Bad input through every door of the planner node, failing solves, a burst of goals.
-
-The planner node runs on a single-threaded executor (as in its main()) together with a 100 Hz
-probe timer that measures how long the executor is ever kept from serving callbacks."""
+"""Bad input through every door of the planner node, and failing solves. The planner node runs
+on a single-threaded executor, as in its main()."""
 import time
 
 import numpy as np
@@ -14,7 +12,7 @@ from sensor_msgs.msg import PointCloud2, PointField
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.planner_node import PlannerNode
 from hopper_planner.ros.simulator_node import SimulatorNode
-from ros_helpers import Client, Probe, final_states, flat_grid, ros_context, spinning, wait_for
+from ros_helpers import Client, flat_grid, ros_context, spinning, wait_for
 
 DOMAIN = 63
 TIMEOUT = 90.0
@@ -25,17 +23,16 @@ GOOD_HEIGHT = 0.0  # the last good map; the refused ones sit at 0.5 m
 def system():
     with ros_context(DOMAIN) as context:
         planner = PlannerNode(context=context)
-        probe = Probe(context)
         simulator = SimulatorNode(context=context)
         client = Client(context)
-        with spinning(context, [planner, probe], threads=1), spinning(context, [simulator, client]):
+        with spinning(context, [planner], threads=1), spinning(context, [simulator, client]):
             client.send_map(flat_grid(height=GOOD_HEIGHT))
             assert wait_for(lambda: planner._grid is not None, 10.0)
             client.send_goal(0.0, 0.9, 0.0)  # warm-up: compiles the NLP for this map
             assert wait_for(lambda: any(s["state"] == "succeeded" for s in client.states()), TIMEOUT)
             assert wait_for(lambda: client.count("verdict") >= 1, TIMEOUT)
-            yield planner, probe, client
-        for node in (planner, probe, simulator, client):
+            yield planner, client
+        for node in (planner, simulator, client):
             node.destroy_node()
 
 
@@ -85,7 +82,7 @@ BAD_INPUTS = {
 
 @pytest.mark.parametrize("name", list(BAD_INPUTS))
 def test_bad_input_gets_a_failed_status_saying_why(system, name):
-    _, _, client = system
+    _, client = system
     send, reason = BAD_INPUTS[name]
     start, plans = len(client.states()), client.count("plan")
     send(client)
@@ -97,9 +94,8 @@ def test_bad_input_gets_a_failed_status_saying_why(system, name):
 
 
 def test_after_bad_input_the_last_good_inputs_still_plan(system):
-    planner, probe, client = system
+    planner, client = system
     start, plans = len(client.states()), client.count("plan")
-    since = time.monotonic()
     client.send_goal(0.0, 0.5, 0.0)
     assert wait_for(lambda: any(s["state"] in ("succeeded", "failed") for s in client.states()[start:]),
                     TIMEOUT)
@@ -109,11 +105,10 @@ def test_after_bad_input_the_last_good_inputs_still_plan(system):
     # the plateau of the last good map, not any refused one; the start from parameters
     assert end.z == pytest.approx(GOOD_HEIGHT + 1.1, abs=1e-6)
     assert planner._start is None
-    assert probe.worst_latency(since) < 0.25
 
 
 def test_partly_unknown_map_is_filled_and_planned(system):
-    planner, _, client = system
+    planner, client = system
     grid = flat_grid(height=GOOD_HEIGHT)
     grid.heights[np.random.default_rng(1).random(grid.heights.shape) < 0.1] = np.nan
     version = planner._grid_version
@@ -132,7 +127,7 @@ def test_partly_unknown_map_is_filled_and_planned(system):
     ("robot.force_gain_max", 0.1, "Infeasible_Problem_Detected"),  # cannot carry its weight
 ])
 def test_failing_solve_reports_ipopt_status_and_publishes_nothing(system, parameter, value, ipopt):
-    planner, _, client = system
+    planner, client = system
     old = planner.get_parameter(parameter).value
     assert planner.set_parameters([Parameter(parameter, value=value)])[0].successful
     try:
@@ -151,33 +146,3 @@ def test_failing_solve_reports_ipopt_status_and_publishes_nothing(system, parame
         assert conv.stamp_key(client.last("plan").header.stamp) == last_stamp
     finally:
         planner.set_parameters([Parameter(parameter, value=old)])
-
-
-def test_burst_of_50_goals_solves_only_the_latest_and_answers_every_one(system):
-    _, probe, client = system
-    start, plans = len(client.states()), client.count("plan")
-    since = time.monotonic()
-    ys = np.linspace(0.3, 1.0, 50)
-    for y in ys:  # 50 goals in one second
-        client.send_goal(0.0, float(y), 0.0)
-        time.sleep(0.02)
-    sent = time.monotonic() - since
-    assert sent < 1.5
-
-    def all_answered():
-        finals = final_states(client.states()[start:])
-        return len(finals) == 50 and all(len(v) == 1 for v in finals.values())
-
-    assert wait_for(all_answered, TIMEOUT), final_states(client.states()[start:])
-    finals = final_states(client.states()[start:])
-    last = max(finals)
-    assert finals[last] == ["succeeded"]
-    assert all(v == ["preempted"] for k, v in finals.items() if k != last)
-    assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
-    time.sleep(0.5)
-    assert client.count("plan") == plans + 1  # only the latest was published
-    end = client.last("plan").points[-1].transforms[0].translation
-    assert end.y == pytest.approx(ys[-1], abs=1e-6)
-    worst = probe.worst_latency(since)
-    print(f"\nburst: worst executor callback latency {1000 * worst:.1f} ms")
-    assert worst < 0.25

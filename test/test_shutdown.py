@@ -1,6 +1,5 @@
 """Shutdown during a solve ends the worker cleanly: node destruction in-process, and Ctrl-C
 (SIGINT) to a planner_node process."""
-import os
 import signal
 import subprocess
 import sys
@@ -23,17 +22,19 @@ def _solving(client):
 
 
 def test_destroying_the_node_during_a_solve_stops_the_worker():
+    """What main() does on Ctrl-C: the executor stops, then the node is destroyed, which must
+    stop the solve running on the worker thread and join it promptly."""
     with ros_context(65) as context:
         planner = PlannerNode(context=context, parameter_overrides=[Parameter(SLOW[0], value=SLOW[1])])
         client = Client(context)
-        with spinning(context, [planner, client]) as executor:
-            client.send_map(flat_grid())
-            assert wait_for(lambda: planner._grid is not None, 10.0)
-            client.send_goal(0.0, 0.9, 0.0)
-            assert wait_for(_solving(client), 30.0)
-            time.sleep(1.2)  # past the NLP build, inside IPOPT
+        with spinning(context, [client]):
+            with spinning(context, [planner], threads=1):
+                client.send_map(flat_grid())
+                assert wait_for(lambda: planner._grid is not None, 10.0)
+                client.send_goal(0.0, 0.9, 0.0)
+                assert wait_for(_solving(client), 30.0)
+                time.sleep(1.2)  # past the NLP build, inside IPOPT
             assert planner.worker.busy
-            executor.remove_node(planner)
             start = time.monotonic()
             planner.destroy_node()
             elapsed = time.monotonic() - start

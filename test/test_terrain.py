@@ -77,7 +77,7 @@ def _rough_grid(seed=1, shape=(60, 80), res=0.05):
 @pytest.mark.parametrize("dilation", [0.04, 0.15])
 def test_grid_envelope_never_below_dilated_bilinear_terrain(dilation):
     terrain = _rough_grid()
-    x0, x1, y0, y1 = terrain.spline_extent()
+    x0, x1, y0, y1 = terrain.valid_extent()
     rng = np.random.default_rng(2)
     points = np.column_stack([rng.uniform(x0, x1, 2000), rng.uniform(y0, y1, 2000)])
     envelope = terrain.envelope(points, dilation)

@@ -20,7 +20,6 @@ from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOF
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hopper_planner import quaternion as Q
-from hopper_planner.errors import TerrainError
 from hopper_planner.plan import Plan, SolverStats
 
 PLAN_JOINTS = ("com", "foot")

@@ -23,7 +23,6 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from hopper_planner import resources
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.planner_node import PlannerNode

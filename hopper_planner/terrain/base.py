@@ -50,6 +50,10 @@ class Terrain(abc.ABC):
         """(x_min, x_max, y_min, y_max) where the terrain is known, or None if unbounded."""
         return None
 
+    def valid_extent(self) -> Optional[tuple[float, float, float, float]]:
+        """Where the smooth faces may be evaluated (the extent, less any spline margin)."""
+        return self.extent()
+
     def is_flat(self) -> bool:
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""
         return False

@@ -110,7 +110,7 @@ class GridTerrain(Terrain):
         x0, y0 = self.origin
         return (x0, x0 + (cols - 1) * self.resolution, y0, y0 + (rows - 1) * self.resolution)
 
-    def spline_extent(self) -> tuple[float, float, float, float]:
+    def valid_extent(self) -> tuple[float, float, float, float]:
         """Where the splines are valid: the extent shrunk by the spline's reach."""
         x0, x1, y0, y1 = self.extent()
         m = (_SPLINE_REACH + 1) * self.resolution * self._factor()

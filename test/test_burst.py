@@ -1,0 +1,83 @@
+"""A burst of 50 goals in one second to a planner_node process (as deployed: its own process,
+its own executor). It must solve only the latest, answer every request with a status, and keep
+serving callbacks throughout: refused-odometry probes sent every 20 ms measure the round trip
+through its executor while it compiles and solves."""
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Quaternion
+from nav_msgs.msg import Odometry
+
+from ros_helpers import Client, final_states, flat_grid, node_env, ros_context, spinning, wait_for
+
+DOMAIN = 67
+BIN = Path(sys.executable).parent
+
+
+def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
+    process = subprocess.Popen([str(BIN / "planner_node")], env=node_env(DOMAIN),
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        with ros_context(DOMAIN) as context:
+            client = Client(context, name="burst_client")
+            with spinning(context, [client]):
+                assert wait_for(lambda: client.goal_pub.get_subscription_count() > 0, 30.0)
+                assert wait_for(lambda: client.odom_pub.get_subscription_count() > 0, 30.0)
+                client.send_map(flat_grid())  # a new map: the first request compiles the NLP
+                time.sleep(0.5)
+                probes, stop = [], threading.Event()
+
+                def probe():
+                    while not stop.is_set():
+                        frame = f"probe_{len(probes)}"  # refused at once: wrong frame
+                        msg = Odometry(header=client.header(frame))
+                        msg.pose.pose.orientation = Quaternion(w=1.0)
+                        probes.append((frame, time.monotonic()))
+                        client.odom_pub.publish(msg)
+                        time.sleep(0.02)
+
+                prober = threading.Thread(target=probe)
+                prober.start()
+                ys = np.linspace(0.3, 1.0, 50)
+                start = time.monotonic()
+                for y in ys:
+                    client.send_goal(0.0, float(y), 0.0)
+                    time.sleep(0.02)
+                assert time.monotonic() - start < 1.5
+
+                def all_answered():
+                    finals = final_states(client.states())
+                    return len(finals) == 50 and all(len(v) == 1 for v in finals.values())
+
+                assert wait_for(all_answered, 120.0), final_states(client.states())
+                stop.set()
+                prober.join()
+                time.sleep(0.3)
+                finals = final_states(client.states())
+                last = max(finals)
+                assert finals[last] == ["succeeded"]
+                assert all(v == ["preempted"] for k, v in finals.items() if k != last)
+                assert client.count("plan") == 1  # only the latest was published
+                end = client.last("plan").points[-1].transforms[0].translation
+                assert end.y == pytest.approx(ys[-1], abs=1e-6)
+                with client.lock:
+                    arrivals = {m.status[0].message.split("'")[1]: t
+                                for m, t in zip(client.got["status"], client.arrivals["status"])
+                                if "'probe_" in m.status[0].message}
+                latency = [arrivals[f] - sent for f, sent in probes if f in arrivals]
+            client.destroy_node()
+    finally:
+        process.terminate()
+        process.communicate(timeout=30)
+    assert len(latency) == len(probes)  # every probe was answered during the solves
+    worst = max(latency)
+    print(f"\nburst: {len(probes)} probes over {time.monotonic() - start:.1f} s, worst round trip "
+          f"through the planner's executor {1000 * worst:.1f} ms, median "
+          f"{1000 * float(np.median(latency)):.1f} ms")
+    # compiling and solving take over a second; an executor blocked by them would show that
+    assert worst < 0.5

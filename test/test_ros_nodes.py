@@ -152,3 +152,25 @@ def test_gap_in_a_height_map_is_found_and_leapt(system):
     assert np.all((holds < -0.5) | (holds > 0.5)) and holds.min() < -0.5 < 0.5 < holds.max()
     assert plan.foot[:, 2].min() > -1e-6  # never below the ground, let alone in the gap
     assert conv.status_values(client.last("verdict"))["feasible"] == "True"
+
+
+def test_start_state_comes_from_the_latest_odometry(system):
+    planner, _, client = system
+    from nav_msgs.msg import Odometry
+
+    odom = Odometry(header=client.header())
+    odom.pose.pose.position.y, odom.pose.pose.position.z = -1.2, 1.1
+    odom.pose.pose.orientation = conv.ros_quaternion(Q.from_axis_angle([0, 0, 1], np.pi / 2))
+    client.odom_pub.publish(odom)
+    assert wait_for(lambda: planner._start is not None, 10.0)
+    start, plans = len(client.states()), client.count("plan")
+    client.send_goal(0.0, 0.9, 0.0)
+    assert wait_for(_finished(client, start), TIMEOUT)
+    assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+    assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
+    first = client.last("plan").points[0].transforms[0]
+    assert np.allclose([first.translation.x, first.translation.y, first.translation.z],
+                       [0.0, -1.2, 1.1], atol=1e-9)
+    q = first.rotation
+    assert Q.angle_between(np.array([q.w, q.x, q.y, q.z]),
+                           Q.from_axis_angle([0, 0, 1], np.pi / 2)) < 1e-9

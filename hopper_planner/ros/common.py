@@ -1,6 +1,7 @@
 """What both nodes share: parameters from config/planner.yaml, QoS, frames, height maps."""
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from typing import Any, Callable, Optional
 
@@ -11,10 +12,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError, TaskError
+from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.conversions import HeightGrid
 from hopper_planner.schema import merge
 from hopper_planner.terrain import GridTerrain, Terrain
-from hopper_planner.terrain.grid import GridOptions
+from hopper_planner.terrain.grid import GridOptions, check_heights
 
 DESCRIPTIONS = {
     "frame_id": "planning frame; height maps, goals and odometry must use it",
@@ -117,6 +119,35 @@ def validating_callback(apply: Callable[[dict[str, Any]], None], node: Node,
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
     return callback
+
+
+class SettingsNode(Node):
+    """A node whose parameters are declared from config/planner.yaml and validated as a whole:
+    `load` turns the parameter values into settings or raises; a refused change leaves the
+    node as it was."""
+
+    def __init__(self, name: str, load: Callable[[dict[str, Any]], Any], **kwargs: Any):
+        super().__init__(name, **kwargs)
+        self._load = load
+        self._lock = threading.Lock()
+        declare_from_config(self, name)
+        self._settings = load(parameter_values(self, name))
+        self.add_on_set_parameters_callback(validating_callback(self._apply_settings, self, name))
+
+    def _apply_settings(self, values: dict[str, Any]) -> None:
+        settings = self._load(values)  # raises before anything changes
+        with self._lock:
+            self._settings = settings
+
+
+def read_height_map(msg: Any, frame: str, limits: GridOptions) -> HeightGrid:
+    """A height-map message as a grid, or MessageError / TerrainError saying why not."""
+    reason = check_frame(msg.header.frame_id, frame, "height map")
+    if reason:
+        raise conv.MessageError(reason)
+    grid = conv.pointcloud_to_grid(msg, limits.max_input_cells)
+    check_heights(grid.heights, grid.resolution, grid.origin, limits)
+    return grid
 
 
 def base_task_data(default_task: str) -> dict[str, Any]:

@@ -5,7 +5,6 @@ thread, latest request first. See msg_docs/planner_node.md for the topics.
 """
 from __future__ import annotations
 
-import threading
 import traceback
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -14,7 +13,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
-from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -29,7 +27,6 @@ from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
 from hopper_planner.terrain import Terrain
-from hopper_planner.terrain.grid import check_heights
 
 NODE = "planner_node"
 STATUS_NAME = "hopper_planner: plan"
@@ -76,14 +73,9 @@ class Inputs:
     start: Optional[conv.StartState]
 
 
-class PlannerNode(Node):
+class PlannerNode(common.SettingsNode):
     def __init__(self, **kwargs: Any):
-        super().__init__(NODE, **kwargs)
-        common.declare_from_config(self, NODE)
-        self._settings = load_settings(common.parameter_values(self, NODE))
-        self.add_on_set_parameters_callback(common.validating_callback(
-            self._apply_settings, self, NODE))
-        self._lock = threading.Lock()
+        super().__init__(NODE, load_settings, **kwargs)
         self._planner = Planner(cache_size=self._settings["cache_size"])
         self._terrains = common.TerrainCache(self._settings["cache_size"])
         self._grid: Optional[conv.HeightGrid] = None
@@ -104,12 +96,6 @@ class PlannerNode(Node):
                                f"task '{self._settings['default_task']}' (config "
                                f"{resources.config_dir()})")
 
-    # -- parameters ---------------------------------------------------------------------------
-    def _apply_settings(self, values: dict[str, Any]) -> None:
-        settings = load_settings(values)  # raises before anything changes
-        with self._lock:
-            self._settings = settings
-
     # -- inputs -------------------------------------------------------------------------------
     def _status(self, state: str, message: str, **values: Any) -> None:
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._settings["frame_id"])
@@ -118,13 +104,9 @@ class PlannerNode(Node):
 
     def _on_height_map(self, msg: PointCloud2) -> None:
         settings = self._settings
-        reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "height map")
-        limits = settings.trial.formulation.height_map
         try:
-            if reason:
-                raise conv.MessageError(reason)
-            grid = conv.pointcloud_to_grid(msg, limits.max_input_cells)
-            check_heights(grid.heights, grid.resolution, grid.origin, limits)
+            grid = common.read_height_map(msg, settings["frame_id"],
+                                          settings.trial.formulation.height_map)
         except (conv.MessageError, TerrainError) as error:
             self.get_logger().warning(f"height map refused: {error}")
             self._status("failed", f"height map refused: {error}; keeping the previous one",

@@ -4,7 +4,6 @@ robot parameters; the start state is the plan's first point. See msg_docs/simula
 """
 from __future__ import annotations
 
-import threading
 import traceback
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -12,7 +11,6 @@ from typing import Any, Optional
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
-from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -22,7 +20,6 @@ from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
-from hopper_planner.terrain.grid import check_heights
 from hopper_planner.validation import Verdict, validate
 
 NODE = "simulator_node"
@@ -49,14 +46,9 @@ def load_settings(values: dict[str, Any]) -> Settings:
     return Settings(values=values, base=base, trial=task_from_dict(base, name="default"))
 
 
-class SimulatorNode(Node):
+class SimulatorNode(common.SettingsNode):
     def __init__(self, **kwargs: Any):
-        super().__init__(NODE, **kwargs)
-        common.declare_from_config(self, NODE)
-        self._settings = load_settings(common.parameter_values(self, NODE))
-        self.add_on_set_parameters_callback(common.validating_callback(
-            self._apply_settings, self, NODE))
-        self._lock = threading.Lock()
+        super().__init__(NODE, load_settings, **kwargs)
         self._plans: dict[tuple[int, int], MultiDOFJointTrajectory] = {}
         self._forces: dict[tuple[int, int], JointTrajectory] = {}
         self._grid: Optional[conv.HeightGrid] = None
@@ -72,19 +64,11 @@ class SimulatorNode(Node):
         self.create_subscription(PointCloud2, "height_map", self._on_height_map, latched)
         self._worker = LatestWorker(self._validate, lambda request: None, name="simulator-worker")
 
-    def _apply_settings(self, values: dict[str, Any]) -> None:
-        settings = load_settings(values)
-        with self._lock:
-            self._settings = settings
-
     def _on_height_map(self, msg: PointCloud2) -> None:
+        settings = self._settings
         try:
-            reason = common.check_frame(msg.header.frame_id, self._settings["frame_id"], "height map")
-            if reason:
-                raise conv.MessageError(reason)
-            limits = self._settings.trial.formulation.height_map
-            grid = conv.pointcloud_to_grid(msg, limits.max_input_cells)
-            check_heights(grid.heights, grid.resolution, grid.origin, limits)
+            grid = common.read_height_map(msg, settings["frame_id"],
+                                          settings.trial.formulation.height_map)
         except (conv.MessageError, TerrainError) as error:
             self.get_logger().warning(f"height map refused: {error}")
             return

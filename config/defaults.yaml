@@ -35,6 +35,8 @@ solver:
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces
+  quaternion_component_bound: 1.1        # box on knot quaternion components (unit anyway); without it
+                                         # the gap task took 53 IPOPT iterations instead of 17
   clearance:                             # foot and body clearance between knots, against the sharp terrain
     samples_per_interval: 4              # clearance is imposed at this many points per interval (knots included)
     foot_dilation: 0.04                  # rho: samples may be at most this far apart horizontally

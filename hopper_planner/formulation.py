@@ -161,7 +161,9 @@ class Formulation:
         lo3 = [xy_lo[0], xy_lo[1], -ca.inf]
         hi3 = [xy_hi[0], xy_hi[1], ca.inf]
         self.com_vars = V.add("com", n_int, 3, lo3, hi3)
-        self.quat_vars = V.add("quat", n_int, 4, -ca.inf, ca.inf)  # unit by the Cayley update
+        # unit by the Cayley update; a loose box on the components steadies IPOPT's iterates
+        bound = t.formulation.quaternion_component_bound
+        self.quat_vars = V.add("quat", n_int, 4, -bound, bound)
         self.beta = V.add("beta", n_int, 3, -ca.inf, ca.inf)
         self.dt = V.add("dt", n_int, 1, s.dt_min, s.dt_max)
         self.gamma = V.add("gamma", len(ph.contact_set), _N_RAYS, 0.0, r.force_gain_max)

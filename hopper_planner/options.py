@@ -47,6 +47,7 @@ class HeightMapOptions(GridOptions):
 @dataclass(frozen=True)
 class FormulationOptions:
     impulse_split: Literal["paper", "linear"]
+    quaternion_component_bound: float = field(metadata=spec(ge=1.0))
     clearance: ClearanceOptions
     terrain_smoothing: SmoothingOptions
     height_map: HeightMapOptions

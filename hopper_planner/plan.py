@@ -9,7 +9,7 @@ JSON layout (world frame, z up; metres, newtons, seconds; N+1 knots):
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
@@ -110,7 +110,3 @@ def load_plan(path: Path) -> Plan:
     except (OSError, json.JSONDecodeError) as error:
         raise HopperPlannerError(f"cannot read plan {path}: {error}") from None
     return plan_from_json_dict(data)
-
-
-def stats_dict(stats: SolverStats) -> dict[str, Any]:
-    return asdict(stats)

@@ -11,7 +11,6 @@ placed so that the envelope stays above the sharp terrain (inside a gap, outside
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, Literal, Optional, Union
 
@@ -176,7 +175,4 @@ def feature_from_dict(data: Any, key: str) -> Feature:
 def feature_terrain(spec_: TerrainSpec, smoothing: SmoothingOptions, key: str) -> FeatureTerrain:
     """Build the analytic terrain of a task's ``terrain`` section."""
     features = [feature_from_dict(f, f"{key}.features[{i}]") for i, f in enumerate(spec_.features)]
-    for feature in features:
-        if isinstance(feature, Gap) and not math.isfinite(feature.depth):
-            raise TaskError(key, "gap depth must be finite")
     return FeatureTerrain(spec_.ground_height, features, smoothing)

@@ -148,11 +148,13 @@ def test_height_grids_round_trip_through_pointcloud2(grid):
 @SETTINGS
 @given(height=st.integers(0, 12), width=st.integers(0, 12), point_step=st.integers(0, 24),
        extra=st.integers(-8, 8), names=st.lists(st.sampled_from("xyzq"), max_size=4),
+       offsets=st.lists(st.integers(0, 30), max_size=4),
        datatype=st.sampled_from([1, 2, 7, 8]), data=st.binary(max_size=3000),
        bigendian=st.booleans())
 def test_random_clouds_never_raise_unexpected_errors(height, width, point_step, extra, names,
-                                                     datatype, data, bigendian):
-    fields = [PointField(name=n, offset=4 * i, datatype=datatype, count=1) for i, n in enumerate(names)]
+                                                     offsets, datatype, data, bigendian):
+    fields = [PointField(name=n, offset=offsets[i] if i < len(offsets) else 4 * i,
+                         datatype=datatype, count=1) for i, n in enumerate(names)]
     msg = PointCloud2(header=HEADER, height=height, width=width, fields=fields,
                       point_step=point_step, row_step=max(0, point_step * width + extra),
                       data=data, is_bigendian=bigendian)

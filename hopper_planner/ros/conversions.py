@@ -86,7 +86,10 @@ def _field_array(msg: PointCloud2, name: str) -> np.ndarray:
     if field.datatype not in _FLOAT_TYPES or field.count not in (0, 1):
         raise MessageError(f"height map field '{name}' must be one float32 or float64")
     dtype = np.dtype(_FLOAT_TYPES[field.datatype]).newbyteorder(">" if msg.is_bigendian else "<")
-    buffer = np.frombuffer(bytes(msg.data), dtype=np.uint8)
+    if field.offset + dtype.itemsize > msg.point_step:
+        raise MessageError(f"height map field '{name}' (offset {field.offset}, "
+                           f"{dtype.itemsize} bytes) does not fit in point_step {msg.point_step}")
+    buffer = np.frombuffer(bytes(msg.data), dtype=np.uint8)[:msg.height * msg.row_step]
     rows = buffer.reshape(msg.height, msg.row_step)[:, :msg.width * msg.point_step]
     cells = rows.reshape(msg.height, msg.width, msg.point_step)
     raw = cells[:, :, field.offset:field.offset + dtype.itemsize].copy()

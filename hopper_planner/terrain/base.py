@@ -40,11 +40,12 @@ class Terrain(abc.ABC):
 
     @abc.abstractmethod
     def surface(self, xy: Any) -> Any:
-        """Smooth height (CasADi expression of a 2-vector, or numpy (..., 2) -> (...))."""
+        """Smooth height: CasADi (2, M) -> (1, M), one batched expression for M points, or
+        numpy (..., 2) -> (...)."""
 
     @abc.abstractmethod
     def envelope(self, xy: Any, dilation: float) -> Any:
-        """Smooth upper bound of max_{|d| <= dilation} height(xy + d)."""
+        """Smooth upper bound of max_{|d| <= dilation} height(xy + d); shapes as surface."""
 
     def extent(self) -> Optional[tuple[float, float, float, float]]:
         """(x_min, x_max, y_min, y_max) where the terrain is known, or None if unbounded."""
@@ -67,15 +68,17 @@ class Terrain(abc.ABC):
         return self.gaps()
 
     def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
-        """Unit normal n and tangents t1, t2 of the smooth surface at xy (CasADi 2-vector)."""
+        """Unit normal n and tangents t1, t2 of the smooth surface at points xy (CasADi
+        (2, M)); each (3, M). t1 lies in the x-z plane, t2 = n x t1."""
         sym = ca.SX.sym("xy", 2)
-        grad = ca.gradient(self.surface(sym), sym)
-        frame = ca.Function("normal_frame", [sym], [grad])
-        hx, hy = B.split(frame(xy), 2)
+        grad = ca.Function("surface_gradient", [sym], [ca.gradient(self.surface(sym), sym)])
+        g = grad.map(xy.shape[1])(xy)
+        hx, hy = g[0, :], g[1, :]
         norm = ca.sqrt(1.0 + hx * hx + hy * hy)
-        n = ca.vertcat(-hx, -hy, 1.0) / norm
-        t1 = ca.vertcat(1.0, 0.0, hx) / ca.sqrt(1.0 + hx * hx)
-        t2 = B.cross(n, t1)
+        n = ca.vertcat(-hx, -hy, ca.DM.ones(1, xy.shape[1])) / ca.repmat(norm, 3, 1)
+        t1 = ca.vertcat(ca.DM.ones(1, xy.shape[1]), ca.DM.zeros(1, xy.shape[1]), hx) \
+            / ca.repmat(ca.sqrt(1.0 + hx * hx), 3, 1)
+        t2 = ca.horzcat(*[B.cross(n[:, j], t1[:, j]) for j in range(xy.shape[1])])
         return n, t1, t2
 
     def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:

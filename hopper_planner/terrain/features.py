@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Literal, Optional, Union
 
+import casadi as ca
 import numpy as np
 
 from hopper_planner.errors import TaskError
@@ -124,13 +125,16 @@ class FeatureTerrain(Terrain):
         self.smoothing = smoothing
 
     def _sum(self, xy: Any, dilation: float, mode: Mode) -> Any:
-        total: Any = self.ground_height
+        if isinstance(xy, np.ndarray):
+            total: Any = np.full(xy.shape[:-1], self.ground_height)
+        else:  # one row of M values for a (2, M) matrix of points
+            total = ca.DM.ones(1, xy.shape[1]) * self.ground_height
         for feature in self.features:
             profile = feature.profile(dilation, self.smoothing.wall_slope)
             if profile is None:
                 continue
-            s = xy[_AXIS_INDEX[feature.axis]] if not isinstance(xy, np.ndarray) else \
-                xy[..., _AXIS_INDEX[feature.axis]]
+            i = _AXIS_INDEX[feature.axis]
+            s = xy[..., i] if isinstance(xy, np.ndarray) else xy[i, :]  # numpy (..., 2) | SX (2, M)
             total = total + profile.smooth(s, self.smoothing.height_tolerance, mode)
         return total
 
@@ -157,7 +161,6 @@ class FeatureTerrain(Terrain):
                 direction = (1.0, 0.0) if feature.axis == "x" else (0.0, 1.0)
                 out.append(GapBand(direction, feature.start, feature.end))
         return out
-
 
 
 def feature_from_dict(data: Any, key: str) -> Feature:

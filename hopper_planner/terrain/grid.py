@@ -198,7 +198,8 @@ class GridTerrain(Terrain):
 
     @staticmethod
     def _call(fun: ca.Function, xy: Any) -> Any:
+        """One mapped spline call for all points: numpy (..., 2) or CasADi (2, M)."""
         if isinstance(xy, np.ndarray):
             flat = xy.reshape(-1, 2)
             return np.asarray(fun.map(flat.shape[0])(flat.T)).reshape(xy.shape[:-1])
-        return fun(xy)
+        return fun.map(xy.shape[1])(xy)

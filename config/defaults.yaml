@@ -32,6 +32,9 @@ solver:
   linear_solver: mumps                   # MUMPS ships with the casadi wheel (HSL solvers do not)
   optimality_tolerance: 1.0e-6           # IPOPT tol; the objective is usually zero
   mu_strategy: adaptive
+  stop_at_first_feasible: true           # zero-cost problems: stop at the first iterate within ...
+  feasible_stop_tolerance: 1.0e-9        # ... this violation (any feasible point solves them); IPOPT
+                                         # otherwise wanders on for 50-170 iterations on sensed maps
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from hopper_planner.errors import TaskError
 from hopper_planner.schema import spec
 from hopper_planner.terrain.features import SmoothingOptions
 from hopper_planner.terrain.grid import GridOptions
@@ -26,6 +27,13 @@ class SolverOptions:
     linear_solver: Literal["mumps", "spral"]
     optimality_tolerance: float = field(metadata=spec(gt=0.0))
     mu_strategy: Literal["adaptive", "monotone"] = field()
+    stop_at_first_feasible: bool = field()
+    feasible_stop_tolerance: float = field(metadata=spec(gt=0.0))
+
+    def check(self, key: str) -> None:
+        if self.feasible_stop_tolerance > self.constraint_tolerance:
+            raise TaskError(f"{key}.feasible_stop_tolerance",
+                            f"must be <= constraint_tolerance ({self.constraint_tolerance})")
 
 
 @dataclass(frozen=True)

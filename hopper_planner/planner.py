@@ -9,6 +9,7 @@ import numpy as np
 
 from hopper_planner import integrators as I
 from hopper_planner.formulation import Formulation, assign_gaps
+from hopper_planner.formulation.objective import is_feasibility_problem
 from hopper_planner.initial_guess import build_initial_guess
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.schema import to_dict
@@ -38,7 +39,9 @@ class Planner:
             self._cache.move_to_end(key)
             return self._cache[key], 0.0
         start = time.perf_counter()
-        problem = CompiledProblem(Formulation(task), task.solver)
+        problem = CompiledProblem(Formulation(task), task.solver,
+                                  stop_when_feasible=task.solver.stop_at_first_feasible
+                                  and is_feasibility_problem(task))
         build = time.perf_counter() - start
         self._cache[key] = problem
         while len(self._cache) > self.cache_size:
@@ -71,9 +74,11 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float) -> P
     if bound_violation > violation:
         violation, group, knot = bound_violation, "variable_bounds", None
     finite = bool(np.all(np.isfinite(outcome.x)))
-    success = outcome.ipopt_success and finite and violation <= task.solver.constraint_tolerance
+    converged = outcome.ipopt_success or outcome.feasible_stop
+    success = converged and finite and violation <= task.solver.constraint_tolerance
     if success:
-        message = "plan satisfies every constraint within tolerance"
+        message = "plan satisfies every constraint within tolerance" + (
+            " (first feasible iterate of the zero-cost problem)" if outcome.feasible_stop else "")
     elif outcome.stopped:
         message = "preempted: the solve was stopped before it converged"
     else:

@@ -19,6 +19,8 @@ from hopper_planner.formulation import Formulation
 from hopper_planner.options import SolverOptions
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# our status when the feasibility problem was stopped at its first feasible iterate
+FEASIBLE_STOP_STATUS = "Feasible_Point_Found"
 
 
 class StopFlag(Protocol):
@@ -26,13 +28,19 @@ class StopFlag(Protocol):
 
 
 class _IterationCallback(ca.Callback):
-    """Counts iterations and asks IPOPT to stop when the flag is set (nonzero return)."""
+    """Counts iterations and asks IPOPT to stop (nonzero return) when the stop flag is set,
+    or — for a feasibility problem (zero objective) — at the first iterate that meets every
+    constraint and bound within ``feasible_within``: any such point is a solution, and
+    IPOPT would otherwise wander on for tens of iterations (often out of feasibility again)."""
 
     def __init__(self, nx: int, ng: int, np_: int):
         ca.Callback.__init__(self)
         self.nx, self.ng, self.np_ = nx, ng, np_
         self.stop: Optional[StopFlag] = None
         self.iterations = 0
+        self.feasible_within: Optional[float] = None
+        self.bounds: Optional[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
+        self.feasible_stop = False
         self.construct("iteration_callback", {})
 
     def get_n_in(self) -> int:
@@ -55,7 +63,18 @@ class _IterationCallback(ca.Callback):
 
     def eval(self, arg):
         self.iterations += 1
-        return [1 if (self.stop is not None and self.stop.is_set()) else 0]
+        if self.stop is not None and self.stop.is_set():
+            return [1]
+        if self.feasible_within is not None and self.bounds is not None:
+            lbx, ubx, lbg, ubg = self.bounds
+            x = np.asarray(arg[ca.nlpsol_out().index("x")]).ravel()
+            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+            worst = max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
+                        float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+            if np.all(np.isfinite(x)) and worst <= self.feasible_within:
+                self.feasible_stop = True
+                return [1]
+        return [0]
 
 
 @dataclass
@@ -67,15 +86,17 @@ class SolveOutcome:
     iterations: int
     solve_time_s: float
     objective: float
-    stopped: bool
+    stopped: bool             # preempted by the stop flag
+    feasible_stop: bool = False  # stopped at the first feasible iterate (zero objective)
 
 
 class CompiledProblem:
     """An IPOPT solver for one formulation; thread-safe for one solve at a time."""
 
-    def __init__(self, form: Formulation, options: SolverOptions):
+    def __init__(self, form: Formulation, options: SolverOptions, stop_when_feasible: bool):
         self.form = form
         self.options = options
+        self.stop_when_feasible = stop_when_feasible
         x, p = form.variables.vector(), form.parameter_vector()
         g = form.constraints.vector()
         self.callback = _IterationCallback(x.shape[0], g.shape[0], p.shape[0])
@@ -100,18 +121,25 @@ class CompiledProblem:
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
               stop: Optional[StopFlag] = None) -> SolveOutcome:
         lbg, ubg = self.form.constraints.bounds()
+        cb = self.callback
         with self._lock:
-            self.callback.stop = stop
-            self.callback.iterations = 0
+            cb.stop, cb.iterations, cb.feasible_stop = stop, 0, False
+            cb.feasible_within = (self.options.feasible_stop_tolerance
+                                  if self.stop_when_feasible else None)
+            cb.bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
             start = time.perf_counter()
             result = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             elapsed = time.perf_counter() - start
             stats = self.solver.stats()
-            self.callback.stop = None
+            feasible_stop = cb.feasible_stop
+            cb.stop, cb.bounds = None, None
         status = str(stats.get("return_status", "unknown"))
+        user_stop = status == "User_Requested_Stop"
+        if user_stop and feasible_stop:
+            status = FEASIBLE_STOP_STATUS
         return SolveOutcome(
             x=np.asarray(result["x"]).ravel(), g=np.asarray(result["g"]).ravel(), status=status,
             ipopt_success=status in SUCCESS_STATUSES,
-            iterations=int(stats.get("iter_count", self.callback.iterations)),
+            iterations=int(stats.get("iter_count", cb.iterations)),
             solve_time_s=elapsed, objective=float(result["f"]),
-            stopped=status == "User_Requested_Stop")
+            stopped=user_stop and not feasible_stop, feasible_stop=user_stop and feasible_stop)

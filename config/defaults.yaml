@@ -23,6 +23,7 @@ constraints:
 cost:                                    # objective weights; all zero = the paper's feasibility problem
   force: 0.0                             # sum of |f / m g|^2 dt
   limb_velocity: 0.0                     # sum of |foot velocity|^2 dt
+  duration: 0.0                          # total time (s): the fastest maneuver
 
 solver:
   constraint_tolerance: 5.0e-5           # Table I: maximum constraint violation

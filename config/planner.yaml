@@ -39,6 +39,7 @@ planner_node:
     cost:
       force: 0.0
       limb_velocity: 0.0
+      duration: 0.0
     initial:                            # start state used until an Odometry arrives on odom
       com: [0.0, -1.4, 1.1]
       velocity: [0.0, 0.0, 0.0]

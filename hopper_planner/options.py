@@ -16,6 +16,7 @@ from hopper_planner.terrain.grid import GridOptions
 class CostWeights:
     force: float = field(metadata=spec(ge=0.0))
     limb_velocity: float = field(metadata=spec(ge=0.0))
+    duration: float = field(metadata=spec(ge=0.0))
 
 
 @dataclass(frozen=True)

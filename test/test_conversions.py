@@ -9,6 +9,7 @@ from std_msgs.msg import Header
 
 from hopper_planner import quaternion as Q
 from hopper_planner.ros import conversions as conv
+import independent as ind
 
 HEADER = Header(stamp=Time(sec=12, nanosec=345), frame_id="map")
 
@@ -77,6 +78,46 @@ def test_plan_round_trips_through_trajectory_messages(solved):
     assert np.allclose(back.quat_wxyz, Q.normalize(plan.quat_wxyz), atol=1e-12)
     assert np.allclose(back.omega_body, plan.omega_body, atol=1e-9)
     assert np.array_equal(back.contact, plan.contact)
+
+
+def _message_arrays(traj):
+    """Times, CoM positions, quaternions [w, x, y, z], linear and angular twists of the com
+    joint, and foot positions and twists, read straight off the message fields."""
+    def vec(v):
+        return [v.x, v.y, v.z]
+    pts = traj.points
+    t = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in pts])
+    c = np.array([vec(p.transforms[0].translation) for p in pts])
+    r = [p.transforms[0].rotation for p in pts]
+    q = np.array([[x.w, x.x, x.y, x.z] for x in r])
+    v = np.array([vec(p.velocities[0].linear) for p in pts])
+    w = np.array([vec(p.velocities[0].angular) for p in pts])
+    foot = np.array([vec(p.transforms[1].translation) for p in pts])
+    foot_v = np.array([vec(p.velocities[1].linear) for p in pts])
+    return t, c, q, v, w, foot, foot_v
+
+
+def test_published_twists_are_world_frame_velocities(solved):
+    """Independent of the conversion code: the angular twist of ``com`` matches the world-frame
+    rate of the published orientations (central differences of log(q_{k+1} q_k⁻¹) / h) in
+    flight, where a body-frame twist would be off by ~1 rad/s during the somersault; the
+    linear twist matches central differences of the CoM; the foot twist is the foot's
+    displacement over the interval that starts at the knot."""
+    task, plan = solved["somersault"]
+    t, c, q, v, w, foot, foot_v = _message_arrays(conv.plan_to_trajectory(plan, HEADER))
+    rates = np.array([ind.rotation_vector(ind.qmul(q[k + 1], ind.qconj(q[k]))) / (t[k + 1] - t[k])
+                      for k in range(t.size - 1)])
+    central = (rates[:-1] + rates[1:]) / 2
+    flight = ~plan.contact[1:-1]
+    world_error = np.linalg.norm(w[1:-1] - central, axis=1)[flight]
+    body = np.array([ind.rotmat(q[k]).T @ w[k] for k in range(t.size)])[1:-1]
+    body_error = np.linalg.norm(body - central, axis=1)[flight]
+    assert body_error.max() > 0.5  # the check can tell the two frames apart here
+    assert world_error.max() < 0.5, world_error.max()
+    v_central = (c[2:] - c[:-2]) / (t[2:] - t[:-2])[:, None]
+    assert np.linalg.norm(v[1:-1] - v_central, axis=1)[flight].max() < 0.2
+    assert np.allclose(foot_v[:-1], np.diff(foot, axis=0) / np.diff(t)[:, None], atol=1e-9)
+    assert np.allclose(foot_v[-1], 0.0)
 
 
 def test_paths_are_stamped_with_time_from_start(solved):

@@ -24,6 +24,32 @@ def test_cayley_turn_angle_is_four_arctan_of_beta_norm(rng):
     assert np.allclose(angle, expected, atol=1e-12)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("theta", [0.3, -1.1, 2.5])
+def test_cayley_of_an_axis_vector_is_that_turn_about_that_axis(axis, theta):
+    """Eq. (15) by its numbers: β = tan(θ/4) e_i gives [cos θ/2, sin θ/2 e_i] — each
+    component's sign, which a round trip through cayley_inverse cannot see."""
+    beta = np.zeros(3)
+    beta[axis] = np.tan(theta / 4.0)
+    expected = np.zeros(4)
+    expected[0], expected[1 + axis] = np.cos(theta / 2.0), np.sin(theta / 2.0)
+    assert np.allclose(Q.cayley(beta), expected, atol=1e-14)
+
+
+def test_cayley_of_a_general_vector_matches_eq15_written_out(rng):
+    for beta in rng.normal(size=(50, 3)):
+        s = 2.0 / (1.0 + beta @ beta)
+        assert np.allclose(Q.cayley(beta), np.concatenate([[s - 1.0], s * beta]), atol=1e-14)
+
+
+def test_a_body_turn_about_z_moves_body_x_towards_world_y():
+    """Hamilton convention, body to world: a +90 degree turn about z maps e_x to e_y."""
+    q = Q.from_axis_angle([0.0, 0.0, 1.0], np.pi / 2)
+    assert np.allclose(Q.rotate(q, np.array([1.0, 0.0, 0.0])), [0.0, 1.0, 0.0], atol=1e-15)
+    assert np.allclose(Q.rotate(Q.cayley(np.array([0.0, 0.0, np.tan(np.pi / 8)])),
+                                np.array([1.0, 0.0, 0.0])), [0.0, 1.0, 0.0], atol=1e-15)
+
+
 def test_cayley_inverse_round_trip(rng):
     beta = rng.normal(scale=0.5, size=(1000, 3))
     assert np.allclose(Q.cayley_inverse(Q.cayley(beta)), beta, atol=1e-12)

@@ -62,6 +62,7 @@ def test_force_outside_the_friction_cone_fails_that_check(solved):
     k = int(np.argmax(bad.force[:, 2]))
     bad.force[k, 0] += 1.2 * task.robot.friction_coefficient * bad.force[k, 2]
     verdict = validate(task, bad, task.validation)
+    assert not verdict.feasible
     assert verdict.failed("plan") == {"friction_cone"}, verdict.summary()
     assert not verdict.feasible
 
@@ -77,6 +78,7 @@ def test_foot_under_the_terrain_fails_that_check(solved):
     terrain = FeatureTerrain(0.0, task.terrain.features + [block], task.terrain.smoothing)
     verdict = validate(task.replace(terrain=terrain), plan, task.validation)
     assert verdict.failed() == {"foot_above_terrain"}, verdict.summary()
+    assert not verdict.feasible
     assert verdict.failures[0].worst == pytest.approx(-0.02, abs=1e-3)
 
 
@@ -89,6 +91,7 @@ def test_force_during_flight_fails_complementarity(solved):
     # both halves of complementarity: force off the ground, and the foot moving under force
     assert verdict.failed("plan") == {"no_force_in_flight", "no_foot_motion_under_force"}, \
         verdict.summary()
+    assert not verdict.feasible
 
 
 def test_foot_outside_the_box_fails_the_kinematic_check(solved):
@@ -98,6 +101,25 @@ def test_foot_outside_the_box_fails_the_kinematic_check(solved):
     bad.foot[k, 0] += 0.45  # sideways, along the ridge: same height above the terrain
     verdict = validate(task, bad, task.validation)
     assert verdict.failed() == {"kinematic_box"}, verdict.summary()
+    assert not verdict.feasible
+
+
+@pytest.mark.parametrize("outside, fails", [(0.01, True), (-0.01, False)])
+def test_kinematic_check_uses_the_half_box(solved, outside, fails):
+    """The foot put 1 cm outside (or inside) the leg box's side face, in the body frame, at
+    one flight knot: the check fails exactly when it is outside (the box is +-l/2 wide)."""
+    task, plan = solved["obstacle"]
+    bad = _perturbed(plan)
+    k = task.phases.flight_phases[0].knot_at("middle")
+    R = Q.rotation_matrix(bad.quat_wxyz[k])
+    rel = R.T @ (bad.foot[k] - bad.com[k])
+    rel[1] = task.robot.box_upper[1] + outside  # body y: along the ridge for this yaw
+    bad.foot[k] = bad.com[k] + R @ rel
+    assert abs(bad.foot[k, 1] - plan.foot[k, 1]) < 1e-4  # moved along the ridge (nearly)
+    verdict = validate(task, bad, task.validation)
+    assert ("kinematic_box" in verdict.failed()) == fails, verdict.summary()
+    if fails:
+        assert not verdict.feasible
 
 
 def test_foot_sliding_under_load_fails_complementarity(solved):
@@ -107,3 +129,4 @@ def test_foot_sliding_under_load_fails_complementarity(solved):
     bad.foot[contact.start + 2:contact.end - 1, 1] += np.linspace(0.0, 0.05, contact.end - contact.start - 3)
     verdict = validate(task, bad, task.validation)
     assert "no_foot_motion_under_force" in verdict.failed("plan"), verdict.summary()
+    assert not verdict.feasible

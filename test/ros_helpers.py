@@ -49,20 +49,20 @@ def ros_context(domain_id: int):
 
 @contextmanager
 def spinning(context: Context, nodes: list[Node], threads: int = 4):
-    """Spin `nodes` in a background thread; threads=1 is planner_node's own executor kind."""
+    """Spin `nodes` in a background thread; threads=1 is planner_node's own executor kind.
+    On exit the thread must end (a spin thread left running fails the test here, instead of
+    raising InvalidHandle later when its nodes are destroyed)."""
     from rclpy.executors import SingleThreadedExecutor
 
     executor = (SingleThreadedExecutor(context=context) if threads == 1
                 else MultiThreadedExecutor(num_threads=threads, context=context))
     for node in nodes:
         executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
+    spin = common.BackgroundSpin(executor, period=0.02).start()
     try:
         yield executor
     finally:
-        executor.shutdown(timeout_sec=5.0)
-        thread.join(5.0)
+        assert spin.stop(timeout=30.0), "the spin thread did not end"
 
 
 class Client(Node):

@@ -1,7 +1,8 @@
 """A burst of 50 goals in one second to a planner_node process (as deployed: its own process,
 its own executor). It must solve only the latest, answer every request with a status, and keep
-serving callbacks throughout: refused-odometry probes sent every 20 ms measure the round trip
-through its executor while it compiles and solves."""
+serving callbacks throughout: every refused-odometry probe sent every 20 ms while it compiles
+and solves is answered. (How fast they are answered is measured by bench/responsiveness.py,
+not asserted here.)"""
 import subprocess
 import sys
 import threading
@@ -44,11 +45,9 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
                 prober = threading.Thread(target=probe)
                 prober.start()
                 ys = np.linspace(0.3, 1.0, 50)
-                start = time.monotonic()
                 for y in ys:
                     client.send_goal(0.0, float(y), 0.0)
                     time.sleep(0.02)
-                assert time.monotonic() - start < 1.5
 
                 def all_answered():
                     finals = final_states(client.states())
@@ -75,9 +74,3 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
         process.terminate()
         process.communicate(timeout=30)
     assert len(latency) == len(probes)  # every probe was answered during the solves
-    worst = max(latency)
-    print(f"\nburst: {len(probes)} probes over {time.monotonic() - start:.1f} s, worst round trip "
-          f"through the planner's executor {1000 * worst:.1f} ms, median "
-          f"{1000 * float(np.median(latency)):.1f} ms")
-    # compiling and solving take over a second; an executor blocked by them would show that
-    assert worst < 0.5

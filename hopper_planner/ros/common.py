@@ -221,6 +221,38 @@ class TerrainCache:
         return terrain
 
 
+class BackgroundSpin:
+    """Spin an executor on a thread until :meth:`stop`, then shut it down.
+
+    rclpy's ``Executor.shutdown`` called from another thread while ``spin`` waits destroys the
+    guard condition the waiting thread still holds (InvalidHandle in the spin thread). Here the
+    thread spins with a short timeout and checks a flag; the executor is shut down only after
+    the thread has ended.
+    """
+
+    def __init__(self, executor: Any, period: float):
+        self.executor = executor
+        self._period = period
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="spin", daemon=True)
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.executor.context.ok():
+            self.executor.spin_once(timeout_sec=self._period)
+
+    def start(self) -> "BackgroundSpin":
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float) -> bool:
+        """Stop spinning, join the thread, shut the executor down; True when all ended."""
+        self._stop.set()
+        self._thread.join(timeout)
+        if self._thread.is_alive():
+            return False
+        return bool(self.executor.shutdown(timeout_sec=timeout))
+
+
 def run_node(node_class: type, args: Optional[list[str]] = None) -> None:
     """The console-script main of a node: spin until Ctrl-C or an external shutdown, then
     stop its worker and shut rclpy down (no traceback for a configuration error either)."""

@@ -98,8 +98,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     client = ScenarioClient(frame)
     for node in (planner, simulator, client):
         executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    spinner = common.BackgroundSpin(executor, period=0.05).start()
     code = 1
     try:
         task = load_task(settings["task"])
@@ -127,7 +126,7 @@ def main(argv: Optional[list[str]] = None) -> int:
             _figures(settings, grid, client, simulator)
         code = 0 if ok_plan and ok_sim else 1
     finally:
-        executor.shutdown()
+        spinner.stop(timeout=30.0)
         for node in (planner, simulator, client):
             node.destroy_node()
         rclpy.try_shutdown()

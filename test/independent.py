@@ -248,3 +248,8 @@ def dense_clearance(task, plan, samples: int = 60, foot_radius: float = 0.0):
 def dt_use(task, plan) -> tuple[float, float]:
     """(min dt - dt_min, dt_max - max dt): both >= 0 when bound (i) holds."""
     return (float(plan.dt.min() - task.schedule.dt_min), float(task.schedule.dt_max - plan.dt.max()))
+
+
+def torque_magnitudes(task, plan) -> np.ndarray:
+    """|(p_k - c_k) x f_k| per knot (N m): the contact torque about the CoM."""
+    return np.linalg.norm(np.cross(plan.foot - plan.com, plan.force), axis=1)

@@ -149,3 +149,8 @@ def node_env(domain: int) -> dict[str, str]:
     """Environment of a node process on its own ROS domain, local discovery only."""
     return dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1",
                 ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+
+
+def latched_publisher(node: Node, kind, topic: str):
+    """A publisher with the planner's output QoS (reliable, transient local)."""
+    return node.create_publisher(kind, topic, common.latched())

@@ -35,6 +35,31 @@ def test_rows_ordered_top_down_are_accepted():
     assert np.allclose(back.heights, grid.heights)
 
 
+def test_columns_ordered_right_to_left_are_accepted():
+    grid = conv.HeightGrid(np.arange(20.0).reshape(4, 5), 0.1, (0.3, -0.2))
+    msg = conv.grid_to_pointcloud(grid, HEADER)
+    cells = np.frombuffer(bytes(msg.data), np.float32).reshape(4, 5, 3)[:, ::-1].copy()
+    msg.data = cells.tobytes()
+    back = conv.pointcloud_to_grid(msg, 1000)
+    assert np.allclose(back.heights, grid.heights)
+    assert np.allclose(back.origin, (0.3, -0.2), atol=1e-6)
+
+
+def test_float64_fields_are_read_at_full_precision():
+    """x, y, z as float64 (8 bytes each, point_step 24): heights keep digits float32 loses."""
+    heights = np.full((4, 6), 1.0) + 1e-9 * np.arange(24).reshape(4, 6)
+    xs, ys = 0.05 * np.arange(6) + 100.0, 0.05 * np.arange(4) - 3.0
+    gx, gy = np.meshgrid(xs, ys)
+    data = np.stack([gx, gy, heights], axis=-1).astype("<f8").tobytes()
+    msg = PointCloud2(header=HEADER, height=4, width=6, point_step=24, row_step=24 * 6,
+                      fields=[PointField(name=n, offset=8 * i, datatype=PointField.FLOAT64, count=1)
+                              for i, n in enumerate("xyz")], data=data)
+    back = conv.pointcloud_to_grid(msg, 1000)
+    assert np.array_equal(back.heights, heights)
+    assert back.resolution == pytest.approx(0.05, rel=1e-9)
+    assert np.allclose(back.origin, (100.0, -3.0), atol=1e-9)
+
+
 def _cloud(height, width, fields="xyz", data=b""):
     return PointCloud2(header=HEADER, height=height, width=width,
                        fields=[PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)

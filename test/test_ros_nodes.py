@@ -174,3 +174,90 @@ def test_start_state_comes_from_the_latest_odometry(system):
     q = first.rotation
     assert Q.angle_between(np.array([q.w, q.x, q.y, q.z]),
                            Q.from_axis_angle([0, 0, 1], np.pi / 2)) < 1e-9
+
+
+def _levels(client):
+    with client.lock:
+        return [(conv.status_values(m)["state"], m.status[0].level) for m in client.got["status"]]
+
+
+def test_markers_forces_and_status_levels_keep_msg_docs_promises(system):
+    """~/markers starts with DELETEALL and sends at most markers.max_terrain_points terrain
+    cubes; ~/contact_forces is exactly zero wherever the foot moves (flight); every status
+    state has the documented level (solving/succeeded OK, preempted WARN, failed ERROR)."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    planner, _, client = system
+    assert wait_for(lambda: client.count("markers") > 0 and client.count("plan") > 0, TIMEOUT)
+    markers = client.last("markers").markers
+    assert markers[0].action == markers[0].DELETEALL
+    limit = planner.get_parameter("markers.max_terrain_points").value
+    terrain = [m for m in markers if m.ns == "terrain"]
+    assert terrain and all(len(m.points) <= limit for m in terrain)
+    plan, forces = client.last("plan"), client.last("forces")
+    moving = [k for k, p in enumerate(plan.points)
+              if np.linalg.norm([p.velocities[1].linear.x, p.velocities[1].linear.y,
+                                 p.velocities[1].linear.z]) > 0.0]
+    assert moving, "the plan has flight intervals"
+    for k in moving:  # the interval from k to k+1 is in flight: both ends carry no force
+        assert list(forces.points[k].effort) == [0.0, 0.0, 0.0]
+        assert list(forces.points[k + 1].effort) == [0.0, 0.0, 0.0]
+    expected = {"solving": DiagnosticStatus.OK, "succeeded": DiagnosticStatus.OK,
+                "preempted": DiagnosticStatus.WARN, "failed": DiagnosticStatus.ERROR}
+    seen = _levels(client)
+    assert {s for s, _ in seen} >= {"solving", "succeeded", "preempted"}
+    for state, level in seen:
+        assert level == expected[state], (state, level)
+
+
+def _republished(client, change):
+    """The last plan and forces with a new stamp, after change(plan, forces) edits them."""
+    import copy
+
+    plan, forces = copy.deepcopy(client.last("plan")), copy.deepcopy(client.last("forces"))
+    stamp = client.get_clock().now().to_msg()
+    plan.header.stamp = forces.header.stamp = stamp
+    change(plan, forces)
+    return plan, forces, conv.stamp_key(stamp)
+
+
+def _verdict_for(client, key):
+    with client.lock:
+        for m in client.got["verdict"]:
+            if conv.stamp_key(m.header.stamp) == key:
+                return m
+    return None
+
+
+def test_simulator_says_infeasible_or_cannot_validate(system):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+    from ros_helpers import latched_publisher
+
+    _, _, client = system
+    assert wait_for(lambda: client.count("plan") > 0 and client.count("forces") > 0, TIMEOUT)
+    plan_pub = latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan")
+    forces_pub = latched_publisher(client, JointTrajectory, "/planner_node/contact_forces")
+
+    def outside_the_cone(plan, forces):
+        k = int(np.argmax([p.effort[2] for p in forces.points]))
+        forces.points[k].effort[1] += 2.0 * forces.points[k].effort[2]
+
+    def wrong_joints(plan, forces):
+        plan.joint_names = ["base", "foot"]
+
+    for change, level, needle in ((outside_the_cone, "ERROR", "INFEASIBLE"),
+                                  (wrong_joints, "ERROR", "cannot validate")):
+        plan, forces, key = _republished(client, change)
+        plan_pub.publish(plan)
+        forces_pub.publish(forces)
+        assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT), needle
+        verdict = _verdict_for(client, key)
+        assert needle in verdict.status[0].message
+        assert verdict.status[0].level == DiagnosticStatus.ERROR
+        values = conv.status_values(verdict)
+        assert values["state"] == level
+        if needle == "INFEASIBLE":
+            assert values["feasible"] == "False"
+            assert values["check.friction_cone"].startswith("FAILED")

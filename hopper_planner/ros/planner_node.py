@@ -230,9 +230,11 @@ class PlannerNode(common.SettingsNode):
         lo = plan.com[:, :2].min(axis=0) - 0.5
         hi = plan.com[:, :2].max(axis=0) + 0.5
         res = max(float(np.sqrt(np.prod(hi - lo) / limit)), 0.01)
-        xs = np.arange(lo[0], hi[0], res)
-        ys = np.arange(lo[1], hi[1], res)
-        gx, gy = np.meshgrid(xs, ys)
+        nx, ny = (max(1, int(n)) for n in np.floor((hi - lo) / res))
+        while nx * ny > limit:  # floor can still leave one row or column too many
+            res *= 1.01
+            nx, ny = (max(1, int(n)) for n in np.floor((hi - lo) / res))
+        gx, gy = np.meshgrid(lo[0] + res * np.arange(nx), lo[1] + res * np.arange(ny))
         heights = task.terrain.height(np.stack([gx, gy], axis=-1))
         return conv.HeightGrid(heights=heights, resolution=res, origin=(float(lo[0]), float(lo[1])))
 

@@ -12,10 +12,27 @@ robot:                                   # Table I of the paper
   force_gain_max: 2.5                    # bound (j) on each friction-cone gain gamma, in units of m g
   gravity: 9.81
 
+goal:
+  rest: false                            # true: end in contact, still (v = 0, omega = 0), upright
+  max_tilt: 0.0872664626                 # rad (5 deg): how far the body z axis may lean at rest
+
 schedule:
+  steps: auto                            # contact phases (C F C ... C), or auto: the planner chooses
+  knots_per_phase: auto                  # intervals per phase, or auto: from the turns flights make
   dt_min: 0.02                           # bound (i); kept positive: dt sits in denominators
   dt_max: 0.08
   max_turn_per_interval: 0.6             # |beta| <= tan(turn / 4) (NOTES trap 2: rotation aliasing)
+  max_steps: 12                          # the automatic schedule tries at most this many steps
+  max_knots_per_phase: 40                # ... and at most this many knots per phase
+  nominal_knots_per_phase: 10            # auto: knots per phase when no flight must turn (Case 1)
+  nominal_hop_length: 0.8                # m: auto aims at flights this long (bench/goals.py)
+  max_hop_length: 2.0                    # m: the longest flight the planner attempts (prechecks)
+  max_climb_per_flight: 1.0              # m: the largest rise between footholds one flight attempts
+  turn_utilisation: 0.5                  # auto knots and the guess: flights turn at this share of
+                                         # the bound (0.3 rad per interval keeps the rotational
+                                         # integrator's error near 0.1 rad over a flip)
+  max_iterations_per_try: 400            # auto: a candidate not converged by then gives way to the next
+  max_tries: 3                           # auto: at most this many candidates are solved per request
 
 constraints:
   orientation: []
@@ -63,7 +80,6 @@ formulation:
 guess:                                   # automatic initial guess ("linearly spaced", Section III)
   flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way
   dt: 0.05                               # initial knot duration, clipped to [dt_min, dt_max]
-  turn_rate_fraction: 0.5                # flights that turn are guessed at this share of max_turn_per_interval
 
 validation:                              # re-integration of a plan and its feasibility checks
   method: DOP853                         # scipy solve_ivp method (DOP853 or Radau)
@@ -80,3 +96,7 @@ validation:                              # re-integration of a plan and its feas
   max_com_rmse: 0.02                     # m, per axis, simulation vs plan
   max_orientation_error: 0.35            # rad, eq. (17), simulation vs plan
   max_goal_error: 0.05                   # m, simulated final CoM vs goal
+  max_final_speed_error: 0.05            # m/s: simulated final CoM velocity vs goal (0 at rest)
+  max_final_angular_speed_error: 0.1     # rad/s: simulated final body rate vs goal (0 at rest)
+  rest_hold_time: 1.0                    # s: a rest plan is simulated on, final force held ...
+  max_rest_drift: 0.01                   # m: ... and its CoM may move at most this meanwhile

@@ -25,9 +25,13 @@ planner_node:
       kinematic_box_size: [0.6, 0.6, 0.2]
       force_gain_max: 2.5
       gravity: 9.81
+    goal:                               # how goals end (task key goal.*)
+      rest: true                        # stop at the goal: zero velocity, upright, in contact
+      max_tilt: 0.0872664626            # rad (5 deg) the body may lean at rest
     schedule:
-      steps: 3
-      knots_per_phase: 10
+      steps: auto                       # contact phases, or auto (chosen per goal; an integer fixes it)
+      knots_per_phase: auto             # intervals per phase, or auto
+      max_steps: 12
       dt_min: 0.02
       dt_max: 0.08
       max_turn_per_interval: 0.6

@@ -14,9 +14,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from hopper_planner import resources
-from hopper_planner.errors import HopperPlannerError
+from hopper_planner.errors import HopperPlannerError, SolveError
 from hopper_planner.plan import Plan, load_plan
 from hopper_planner.planner import Planner
+from hopper_planner.schedule_search import concrete_task
 from hopper_planner.task import Task, load_task
 from hopper_planner.validation import Verdict, validate
 
@@ -85,9 +86,14 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         task = load_task(args.task)
         plan = Planner(cache_size=1).plan(task)
+        task = concrete_task(task, plan)
+    except SolveError as error:
+        return _fail(parser.prog, f"no feasible plan: {error}", 1)
     except HopperPlannerError as error:
         return _fail(parser.prog, str(error), 2)
     print(summary(task, plan))
+    if plan.schedule is not None:
+        print(plan.schedule.summary())
     if args.out:
         plan.save(args.out)
         print(f"plan written to {args.out}")
@@ -114,7 +120,7 @@ def validate_main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     try:
         plan = load_plan(args.plan)
-        task = load_task(args.task or plan.task)
+        task = concrete_task(load_task(args.task or plan.task), plan)
         if plan.n_knots != task.phases.n_knots:
             raise HopperPlannerError(f"the plan has {plan.n_knots} knots but task {task.name} "
                                      f"has {task.phases.n_knots}")

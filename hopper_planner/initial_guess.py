@@ -74,10 +74,10 @@ def _orientation_guess(t: Task) -> tuple[np.ndarray, np.ndarray]:
 
 def _flight_time(t: Task, bump: float, turn: float) -> float:
     """Guessed flight duration: long enough to rise by `bump` ballistically, and to turn by
-    `turn` at ``guess.turn_rate_fraction`` of the largest turn per interval."""
+    `turn` at ``schedule.turn_utilisation`` of the largest turn per interval."""
     s = t.schedule
     ballistic = math.sqrt(8.0 * bump / t.robot.gravity)
-    per_interval = t.guess.turn_rate_fraction * s.max_turn_per_interval
+    per_interval = s.turn_utilisation * s.max_turn_per_interval
     rotating = turn / per_interval * s.dt_max
     return max(ballistic, rotating)
 

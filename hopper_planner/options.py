@@ -66,7 +66,6 @@ class FormulationOptions:
 class GuessOptions:
     flight_clearance: float = field(metadata=spec(ge=0.0))
     dt: float = field(metadata=spec(gt=0.0))
-    turn_rate_fraction: float = field(metadata=spec(gt=0.0, le=1.0))
 
 
 @dataclass(frozen=True)
@@ -93,6 +92,10 @@ class ValidationOptions:
     max_com_rmse: float = field(metadata=spec(gt=0.0))
     max_orientation_error: float = field(metadata=spec(gt=0.0))
     max_goal_error: float = field(metadata=spec(gt=0.0))
+    max_final_speed_error: float = field(metadata=spec(gt=0.0))
+    max_final_angular_speed_error: float = field(metadata=spec(gt=0.0))
+    rest_hold_time: float = field(metadata=spec(gt=0.0))
+    max_rest_drift: float = field(metadata=spec(gt=0.0))
 
     def simulation(self) -> SimulationOptions:
         return SimulationOptions(self.method, self.rtol, self.atol, self.samples_per_interval)

@@ -4,7 +4,9 @@ JSON layout (world frame, z up; metres, newtons, seconds; N+1 knots):
   task: str, t: [N+1], com: [N+1][3], quat_wxyz: [N+1][4] (body to world),
   omega_body: [N+1][3] (rad/s, body frame), foot: [N+1][3], force: [N+1][3] (contact force on
   the robot, world frame), contact: [N+1] (bool: foot on the ground),
-  solver: {success, status, iterations, build_time_s, solve_time_s, max_violation}.
+  solver: {success, status, iterations, build_time_s, solve_time_s, max_violation},
+  schedule: {automatic, reason, steps, knots_per_phase, attempts: [...]} — how the number of
+  steps was chosen (optional when reading: older files lack it).
 """
 from __future__ import annotations
 
@@ -17,7 +19,9 @@ import numpy as np
 
 from hopper_planner.errors import HopperPlannerError
 
-JSON_KEYS = ("task", "t", "com", "quat_wxyz", "omega_body", "foot", "force", "contact", "solver")
+JSON_KEYS = ("task", "t", "com", "quat_wxyz", "omega_body", "foot", "force", "contact", "solver",
+             "schedule")
+OPTIONAL_KEYS = ("schedule",)
 SOLVER_KEYS = ("success", "status", "iterations", "build_time_s", "solve_time_s", "max_violation")
 
 
@@ -59,6 +63,7 @@ class Plan:
     contact: np.ndarray     # (N+1,) bool
     solver: SolverStats
     velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (N+1, 3), not in JSON
+    schedule: Any = None  # ScheduleReport of the search that produced it (JSON: its dictionary)
 
     @property
     def n_knots(self) -> int:
@@ -76,6 +81,8 @@ class Plan:
             "quat_wxyz": self.quat_wxyz.tolist(), "omega_body": self.omega_body.tolist(),
             "foot": self.foot.tolist(), "force": self.force.tolist(),
             "contact": [bool(c) for c in self.contact], "solver": solver,
+            "schedule": (self.schedule.to_json_dict() if hasattr(self.schedule, "to_json_dict")
+                         else self.schedule),
         }
 
     def save(self, path: Path) -> None:
@@ -84,8 +91,10 @@ class Plan:
 
 def plan_from_json_dict(data: Any) -> Plan:
     """Inverse of :meth:`Plan.to_json_dict`; raises HopperPlannerError on a malformed file."""
-    if not isinstance(data, dict) or set(data) != set(JSON_KEYS):
-        raise HopperPlannerError(f"a plan file needs exactly the keys {', '.join(JSON_KEYS)}")
+    required = set(JSON_KEYS) - set(OPTIONAL_KEYS)
+    if not isinstance(data, dict) or not required <= set(data) <= set(JSON_KEYS):
+        raise HopperPlannerError(f"a plan file needs the keys {', '.join(JSON_KEYS)} "
+                                 f"({', '.join(OPTIONAL_KEYS)} optional) and no others")
     try:
         t = np.asarray(data["t"], float)
         arrays = {k: np.asarray(data[k], float) for k in ("com", "quat_wxyz", "omega_body",
@@ -101,7 +110,10 @@ def plan_from_json_dict(data: Any) -> Plan:
             raise HopperPlannerError(f"plan file: {key} must have shape [{n}][{width}]")
     if contact.shape != (n,) or n < 2 or np.any(np.diff(t) <= 0):
         raise HopperPlannerError("plan file: contact must have one flag per knot and t must increase")
-    return Plan(str(data["task"]), t, contact=contact, solver=solver, **arrays)
+    schedule = data.get("schedule")
+    if schedule is not None and not isinstance(schedule, dict):
+        raise HopperPlannerError("plan file: schedule must be a mapping")
+    return Plan(str(data["task"]), t, contact=contact, solver=solver, schedule=schedule, **arrays)
 
 
 def load_plan(path: Path) -> Plan:

@@ -9,11 +9,14 @@ import numpy as np
 
 from hopper_planner import integrators as I
 from hopper_planner.formulation import Formulation, assign_gaps
+from hopper_planner.formulation import terminal
 from hopper_planner.formulation.objective import is_feasibility_problem
 from hopper_planner.initial_guess import build_initial_guess
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.schema import to_dict
 from hopper_planner.solver import CompiledProblem, StopFlag
+from hopper_planner.errors import SolveError, TaskError
+from hopper_planner.schedule_search import search
 from hopper_planner.task import Task
 
 
@@ -22,7 +25,7 @@ def _structure_key(task: Task) -> str:
     data = {name: to_dict(getattr(task, name)) for name in
             ("robot", "schedule", "constraints", "cost", "solver", "formulation")}
     gaps = [(g.band, g.flight_phase, g.forward) for g in assign_gaps(task)]
-    return repr((data, id(task.terrain), task.goal.orientation is not None, gaps))
+    return repr((data, id(task.terrain), terminal.structure(task), gaps))
 
 
 class Planner:
@@ -49,12 +52,37 @@ class Planner:
         return problem, build
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None) -> Plan:
-        """Solve `task`. The Plan's ``solver.success`` says whether it may be used."""
+        """Solve `task` — choosing its schedule when it says ``auto`` — within
+        ``solver.max_wall_time`` in all. The Plan's ``solver.success`` says whether it may be
+        used; ``plan.schedule`` says which schedules were tried and why. Raises TaskError when
+        no candidate schedule passes the prechecks."""
+        plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
+            t, stop, deadline, limit), lambda: stop is not None and stop.is_set())
+        if plan is None:
+            refused = [a for a in report.attempts if a.error is not None]
+            tried = "; ".join(a.line() for a in report.attempts)
+            if len(report.attempts) == len(refused):  # the task itself: every candidate refused
+                if len(refused) == 1:
+                    raise refused[0].error
+                raise TaskError("schedule.steps", "no schedule passes the prechecks: " + tried)
+            raise SolveError(f"no plan within solver.max_wall_time "
+                             f"({task.solver.max_wall_time} s): {tried}")
+        plan.schedule = report
+        if not plan.solver.success and report.automatic:
+            plan.solver.message += " | tried: " + "; ".join(a.line() for a in report.attempts)
+        return plan
+
+    def plan_schedule(self, task: Task, stop: Optional[StopFlag] = None,
+                      deadline: Optional[float] = None,
+                      iteration_limit: Optional[int] = None) -> Plan:
+        """Solve `task` with its (concrete) schedule, stopping at `deadline` or after
+        `iteration_limit` iterations."""
         problem, build_time = self.compile(task)
         form = problem.form
         x0 = build_initial_guess(form, task)
         lbx, ubx = form.bounds(task)
-        outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop)
+        outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline,
+                                iteration_limit)
         return extract_plan(form, task, outcome, build_time)
 
 

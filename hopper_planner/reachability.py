@@ -1,21 +1,29 @@
-"""Quick necessary conditions on a task, checked before building the NLP.
+"""Quick checks on a task before any NLP is built: say no fast, with the real reason.
 
-They catch goals no plan can reach (below the ground, out of leg reach of any terrain, off a
-height map, or farther than the friction cone and the time bounds allow) with a message naming
-the key; passing them does not prove a plan exists (the solver decides that).
+Two kinds, both raising :class:`TaskError` naming the key and the limit:
+- necessary conditions of any plan (the start or goal out of the leg's reach of the terrain or
+  off the map, the body inside the terrain, a turn the per-interval bound cannot make in the
+  knots given, an orientation angle that must be degrees, one step where a flight is needed);
+- the planner's stated limits (``schedule.max_hop_length`` per flight,
+  ``schedule.max_climb_per_flight`` between footholds, ``schedule.max_steps``): requests beyond
+  them are refused rather than attempted for the whole wall time.
+Passing them does not prove a plan exists; the solver decides that.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
+from hopper_planner import quaternion as Q
 from hopper_planner.errors import TaskError
+from hopper_planner.terrain.section import section
 
 if TYPE_CHECKING:
     from hopper_planner.task import Task
 
-_DISK_SAMPLES = 21  # per axis, for the leg-reach search over the terrain
+_DISK_SAMPLES = 21      # per axis, for the leg-reach search over the terrain
+_BODY_FACE_SAMPLES = 5  # per body-box edge, for the body-inside-terrain check
 
 
 def leg_reach(task: "Task") -> float:
@@ -32,6 +40,43 @@ def leg_reach_min(task: "Task") -> float:
     return float(np.linalg.norm(near))
 
 
+def stance_travel(task: "Task") -> float:
+    """Horizontal distance the CoM can cover while the foot stays put: across the leg's reach."""
+    return 2.0 * leg_reach(task)
+
+
+def max_travel(task: "Task", steps: int) -> float:
+    """How far `steps` contact phases can carry the CoM: each stance across the leg's reach,
+    each flight at most ``schedule.max_hop_length``."""
+    return steps * stance_travel(task) + (steps - 1) * task.schedule.max_hop_length
+
+
+def required_turns(task: "Task", steps: int, knots: int) -> list[tuple[int, int, int, float]]:
+    """For each orientation target in knot order: (index, knot before, knot of the target, turn
+    needed in rad). The lifted quaternions keep their sign along the plan, so the turn from q_a
+    to q_b is 2 arccos(q_a · q_b) — 2π for a full turn, which ends at -q_a."""
+    from hopper_planner.phases import PhaseSchedule
+
+    flights = PhaseSchedule(steps, knots).flight_phases
+    q0 = np.asarray(task.initial.orientation)
+    targets = sorted((flights[c.flight_phase].knot_at(c.at), i, c.target(q0))
+                     for i, c in enumerate(task.constraints.orientation)
+                     if c.flight_phase < len(flights))
+    out, previous_knot, previous_q = [], 0, q0
+    for knot, i, q in targets:
+        turn = 2.0 * float(np.arccos(np.clip(np.dot(previous_q, q), -1.0, 1.0)))
+        out.append((i, previous_knot, knot, turn))
+        previous_knot, previous_q = knot, q
+    return out
+
+
+def flight_intervals_between(steps: int, knots: int, a: int, b: int) -> int:
+    """Number of flight intervals between knots a and b of the schedule."""
+    from hopper_planner.phases import PhaseSchedule
+
+    return sum(1 for i in PhaseSchedule(steps, knots).flight_intervals if a <= i < b)
+
+
 def _terrain_distance(task: "Task", com: np.ndarray, reach: float) -> float:
     """Distance from com (3,) to the nearest sampled terrain point within horizontal reach."""
     offsets = np.linspace(-reach, reach, _DISK_SAMPLES)
@@ -42,46 +87,62 @@ def _terrain_distance(task: "Task", com: np.ndarray, reach: float) -> float:
     return float(d.min())
 
 
-def max_travel(task: "Task") -> float:
-    """Upper bound of the horizontal distance the CoM can cover (m).
+def _body_points(task: "Task") -> np.ndarray:
+    """Points on the body cuboid's surface (body frame), (P, 3)."""
+    half = task.robot.body_half_extents
+    u = np.linspace(-1.0, 1.0, _BODY_FACE_SAMPLES)
+    a, b = np.meshgrid(u, u)
+    faces = []
+    for axis in range(3):
+        others = [i for i in range(3) if i != axis]
+        for sign in (-1.0, 1.0):
+            p = np.zeros((a.size, 3))
+            p[:, axis] = sign
+            p[:, others[0]], p[:, others[1]] = a.ravel(), b.ravel()
+            faces.append(p * half)
+    return np.concatenate(faces)
 
-    During a contact phase the CoM stays within leg reach R of the fixed foot, so it moves at
-    most 2R, and the horizontal speed² grows at most by 2 a_h 2R with a_h = 4 γ_max μ g (the
-    friction cone's largest horizontal acceleration). A flight lasts at most K dt_max.
-    """
-    r, s = task.robot, task.schedule
-    reach = leg_reach(task)
-    a_h = 4.0 * r.force_gain_max * r.friction_coefficient * r.gravity
-    speed2 = float(np.dot(task.initial.velocity[:2], task.initial.velocity[:2]))
-    total = 0.0
-    for j in range(s.steps):
-        total += 2.0 * reach
-        speed2 += 2.0 * a_h * 2.0 * reach
-        if j < s.steps - 1:
-            total += np.sqrt(speed2) * s.knots_per_phase * s.dt_max
-    return total
+
+def body_depth(task: "Task", com: np.ndarray, quat: np.ndarray) -> float:
+    """How deep the body box at pose (com, quat) reaches into the sharp terrain (<= 0: clear)."""
+    world = com + Q.rotate(np.broadcast_to(quat, (len(_body_points(task)), 4)), _body_points(task))
+    return float(np.max(task.terrain.height(world[:, :2]) - world[:, 2]))
 
 
 def check_reachable(task: "Task") -> None:
-    """Raise TaskError when the task's start or goal cannot be part of any plan."""
+    """Checks that do not depend on the number of steps; raise TaskError."""
     with np.errstate(over="ignore", invalid="ignore"):  # absurd coordinates fail, not warn
-        _check_reachable(task)
+        _check_positions(task)
+        steps = task.schedule.steps if isinstance(task.schedule.steps, int) else task.schedule.max_steps
+        _check_distance(task, steps, "schedule.max_steps" if steps != task.schedule.steps
+                        else "schedule.steps")
+        _check_climbs(task)  # after the distance check: the way is then of bounded length
 
 
-def _check_reachable(task: "Task") -> None:
+def check_schedule(task: "Task") -> None:
+    """Checks of a concrete schedule (steps and knots_per_phase chosen); raise TaskError."""
+    s = task.schedule
+    with np.errstate(over="ignore", invalid="ignore"):
+        _check_distance(task, s.steps, "schedule.steps")
+        _check_needs_flight(task)
+        _check_turns(task)
+
+
+def _check_positions(task: "Task") -> None:
     c0 = np.asarray(task.initial.com)
     cf = np.asarray(task.goal.com)
     extent = task.terrain.extent()
     if extent is not None:
         margin = task.formulation.height_map.map_margin
+        x0, x1, y0, y1 = extent
         for key, point in (("initial.com", c0), ("goal.com", cf)):
-            x0, x1, y0, y1 = extent
             if not (x0 + margin <= point[0] <= x1 - margin and y0 + margin <= point[1] <= y1 - margin):
                 raise TaskError(key, f"({point[0]:.3f}, {point[1]:.3f}) is off the height map, "
                                 f"which covers x in [{x0:.3f}, {x1:.3f}], y in [{y0:.3f}, {y1:.3f}] "
                                 f"(positions must stay {margin} m inside)")
     reach, reach_min = leg_reach(task), leg_reach_min(task)
-    for key, point in (("initial.com", c0), ("goal.com", cf)):
+    goal_q = task.goal.orientation if task.goal.orientation is not None else task.initial.orientation
+    for key, point, quat in (("initial.com", c0, task.initial.orientation), ("goal.com", cf, goal_q)):
         ground = float(task.terrain.height(point[None, :2])[0])
         if point[2] - ground < reach_min:
             raise TaskError(key, f"CoM height {point[2]:.3f} m is only {point[2] - ground:.3f} m "
@@ -90,8 +151,69 @@ def _check_reachable(task: "Task") -> None:
         if distance > reach:
             raise TaskError(key, f"the nearest terrain is {distance:.3f} m from the CoM, beyond "
                             f"the leg's reach of {reach:.3f} m: the foot cannot stand there")
-    travel = float(np.linalg.norm(cf[:2] - c0[:2]))
-    bound = max_travel(task)
+        depth = body_depth(task, point, np.asarray(quat))
+        if depth > 0.0:
+            raise TaskError(key, f"the body box there is {depth:.3f} m inside the terrain")
+
+
+def _check_climbs(task: "Task") -> None:
+    limit = task.schedule.max_climb_per_flight
+    way = section(task, task.formulation.clearance.foot_dilation / 2.0)
+    climbs = way.climbs()
+    if climbs and climbs[0][0] > limit:
+        rise, a, b = climbs[0]
+        raise TaskError("terrain", f"rises {rise:.2f} m between landable ground {a:.2f} m and "
+                        f"{b:.2f} m along the way to the goal; one flight climbs at most "
+                        f"{limit:.2f} m (schedule.max_climb_per_flight)")
+
+
+def _check_distance(task: "Task", steps: int, key: str) -> None:
+    travel = float(np.linalg.norm(np.asarray(task.goal.com[:2]) - np.asarray(task.initial.com[:2])))
+    bound = max_travel(task, steps)
     if travel > bound:
-        raise TaskError("goal.com", f"is {travel:.2f} m from the start, but {task.schedule.steps} "
-                        f"steps with dt_max {task.schedule.dt_max} s cover at most {bound:.2f} m")
+        raise TaskError("goal.com", f"is {travel:.2f} m from the start, but {steps} steps "
+                        f"({key}) cover at most {bound:.2f} m: each stance up to "
+                        f"{stance_travel(task):.2f} m across the leg's reach, each flight up to "
+                        f"{task.schedule.max_hop_length:.2f} m (schedule.max_hop_length)")
+
+
+def _check_needs_flight(task: "Task") -> None:
+    if task.schedule.steps > 1:
+        return
+    c0, cf = np.asarray(task.initial.com[:2]), np.asarray(task.goal.com[:2])
+    gaps = task.terrain.gaps_along(c0, cf)
+    crossed = [g for g in gaps if min(g.coordinate(c0), g.coordinate(cf)) < (g.start + g.end) / 2
+               < max(g.coordinate(c0), g.coordinate(cf))]
+    if crossed:
+        raise TaskError("schedule.steps", f"1 step has no flight, but the way crosses a gap "
+                        f"({crossed[0].start:.2f} to {crossed[0].end:.2f} m across it): at "
+                        f"least 2 steps are needed")
+    if task.constraints.orientation:
+        raise TaskError("schedule.steps", "1 step has no flight for the orientation targets "
+                        "(constraints.orientation): at least 2 steps are needed")
+
+
+def _check_turns(task: "Task") -> None:
+    s = task.schedule
+    bound = s.max_turn_per_interval
+    for i, before, knot, turn in required_turns(task, s.steps, s.knots_per_phase):
+        intervals = knot - before
+        if turn > intervals * bound + 1e-9:
+            need = int(np.ceil(turn / bound - 1e-9))
+            raise TaskError("schedule.knots_per_phase", f"constraints.orientation[{i}] needs a "
+                            f"turn of {turn:.2f} rad within {intervals} intervals, but each "
+                            f"interval turns at most {bound} rad (schedule.max_turn_per_interval)"
+                            f": it needs at least {need} intervals there")
+
+
+def auto_knots(task: "Task", steps: int) -> Optional[int]:
+    """The smallest knots_per_phase >= nominal for which every orientation target can be
+    reached turning in flight at ``turn_utilisation`` of the per-interval bound; None if no
+    value up to ``max_knots_per_phase`` does."""
+    s = task.schedule
+    rate = s.turn_utilisation * s.max_turn_per_interval
+    for knots in range(s.nominal_knots_per_phase, s.max_knots_per_phase + 1):
+        if all(flight_intervals_between(steps, knots, before, knot) * rate >= turn
+               for _, before, knot, turn in required_turns(task, steps, knots)):
+            return knots
+    return None

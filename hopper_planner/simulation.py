@@ -99,3 +99,39 @@ def simulate(robot: RobotModel, initial: "InitialState", plan: Plan, options: Si
     quats = states[:, 6:10] / np.linalg.norm(states[:, 6:10], axis=1, keepdims=True)
     return Trajectory(t=t, com=states[:, 0:3], velocity=states[:, 3:6], quat_wxyz=quats,
                       omega_body=states[:, 10:13], knot_index=np.asarray(knot_index))
+
+
+def hold(robot: RobotModel, trajectory: Trajectory, foot: np.ndarray, force: np.ndarray,
+         duration: float, options: SimulationOptions) -> Trajectory:
+    """Continue a simulated trajectory for `duration` seconds with the foot fixed at `foot`
+    (3,) and the contact force held at `force` (3,), the torque about the simulated CoM: what
+    happens after a plan that ends at rest, if the robot keeps pushing as it ended."""
+    inertia = robot.inertia_diagonal
+    gravity = np.array([0.0, 0.0, -robot.gravity])
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        c, v, q, w = y[0:3], y[3:6], y[6:10], y[10:13]
+        tau = Q.rotate_inverse(q, np.cross(foot - c, force))
+        q_dot = 0.5 * Q.multiply(q, np.concatenate([[0.0], w]))
+        w_dot = (tau - np.cross(w, inertia * w)) / inertia
+        return np.concatenate([v, force / robot.mass + gravity, q_dot, w_dot])
+
+    y0 = np.concatenate([trajectory.com[-1], trajectory.velocity[-1], trajectory.quat_wxyz[-1],
+                         trajectory.omega_body[-1]])
+    t0 = float(trajectory.t[-1])
+    t_eval = np.linspace(t0, t0 + duration, options.samples_per_interval + 1)
+    sol = solve_ivp(rhs, (t0, t0 + duration), y0, method=options.method, t_eval=t_eval,
+                    rtol=options.rtol, atol=options.atol)
+    if not sol.success:
+        raise RuntimeError(f"simulation of the hold failed: {sol.message}")
+    states = sol.y.T
+    quats = states[:, 6:10] / np.linalg.norm(states[:, 6:10], axis=1, keepdims=True)
+    return Trajectory(t=sol.t, com=states[:, 0:3], velocity=states[:, 3:6], quat_wxyz=quats,
+                      omega_body=states[:, 10:13], knot_index=np.array([0]))
+
+
+def tilt(quat: np.ndarray) -> np.ndarray:
+    """Angle (rad) between the body z axis and the world vertical; (..., 4) -> (...)."""
+    q = np.asarray(quat, float)
+    zz = 1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2)
+    return np.arccos(np.clip(zz, -1.0, 1.0))

@@ -41,6 +41,10 @@ class _IterationCallback(ca.Callback):
         self.feasible_within: Optional[float] = None
         self.bounds: Optional[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
         self.feasible_stop = False
+        self.deadline: Optional[float] = None  # time.perf_counter() value
+        self.out_of_time = False
+        self.iteration_limit: Optional[int] = None
+        self.out_of_iterations = False
         self.construct("iteration_callback", {})
 
     def get_n_in(self) -> int:
@@ -64,6 +68,12 @@ class _IterationCallback(ca.Callback):
     def eval(self, arg):
         self.iterations += 1
         if self.stop is not None and self.stop.is_set():
+            return [1]
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            self.out_of_time = True
+            return [1]
+        if self.iteration_limit is not None and self.iterations > self.iteration_limit:
+            self.out_of_iterations = True
             return [1]
         if self.feasible_within is not None and self.bounds is not None:
             lbx, ubx, lbg, ubg = self.bounds
@@ -119,11 +129,16 @@ class CompiledProblem:
         self._lock = threading.Lock()
 
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
-              stop: Optional[StopFlag] = None) -> SolveOutcome:
+              stop: Optional[StopFlag] = None, deadline: Optional[float] = None,
+              iteration_limit: Optional[int] = None) -> SolveOutcome:
+        """Solve from x0; `deadline` (a time.perf_counter() value) and `iteration_limit` end
+        the solve early (below IPOPT's own max_wall_time and max_iter)."""
         lbg, ubg = self.form.constraints.bounds()
         cb = self.callback
         with self._lock:
             cb.stop, cb.iterations, cb.feasible_stop = stop, 0, False
+            cb.deadline, cb.out_of_time = deadline, False
+            cb.iteration_limit, cb.out_of_iterations = iteration_limit, False
             cb.feasible_within = (self.options.feasible_stop_tolerance
                                   if self.stop_when_feasible else None)
             cb.bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
@@ -131,12 +146,17 @@ class CompiledProblem:
             result = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             elapsed = time.perf_counter() - start
             stats = self.solver.stats()
-            feasible_stop = cb.feasible_stop
-            cb.stop, cb.bounds = None, None
+            feasible_stop, out_of_time, out_of_iterations = (cb.feasible_stop, cb.out_of_time,
+                                                             cb.out_of_iterations)
+            cb.stop, cb.bounds, cb.deadline = None, None, None
         status = str(stats.get("return_status", "unknown"))
         user_stop = status == "User_Requested_Stop"
         if user_stop and feasible_stop:
             status = FEASIBLE_STOP_STATUS
+        elif user_stop and out_of_time:
+            status, user_stop = "Maximum_WallTime_Exceeded", False
+        elif user_stop and out_of_iterations:
+            status, user_stop = "Maximum_Iterations_Exceeded", False
         return SolveOutcome(
             x=np.asarray(result["x"]).ravel(), g=np.asarray(result["g"]).ravel(), status=status,
             ipopt_success=status in SUCCESS_STATUSES,

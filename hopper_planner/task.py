@@ -50,28 +50,87 @@ class InitialState:
 
 @dataclass(frozen=True)
 class Goal:
+    """The desired final state (c) — the CoM, and optionally how the plan must end."""
+
     com: Vector = field(metadata=spec(length=3))
+    rest: bool = field(metadata=spec(doc="end standing still, upright"))
+    max_tilt: float = field(metadata=spec(gt=0.0, le=math.pi, doc="rad, body z from vertical"))
     orientation: Optional[Vector] = field(default=None, metadata=spec(length=4))
+    velocity: Optional[Vector] = field(default=None, metadata=spec(length=3, doc="m/s, world"))
+    angular_velocity: Optional[Vector] = field(default=None,
+                                               metadata=spec(length=3, doc="rad/s, body"))
 
     def check(self, key: str) -> None:
         if self.orientation is not None:
             object.__setattr__(self, "orientation",
                                _unit_quaternion(self.orientation, f"{key}.orientation"))
+        if self.rest:
+            for name in ("velocity", "angular_velocity"):
+                value = getattr(self, name)
+                if value is not None and any(v != 0.0 for v in value):
+                    raise TaskError(f"{key}.{name}", f"contradicts {key}.rest: true (a plan "
+                                    f"that ends at rest ends with zero {name.replace('_', ' ')})")
+
+    @property
+    def final_velocity(self) -> Optional[np.ndarray]:
+        """CoM velocity the last knot must have (world, (3,)), or None when free."""
+        if self.rest:
+            return np.zeros(3)
+        return None if self.velocity is None else np.asarray(self.velocity, float)
+
+    @property
+    def final_angular_velocity(self) -> Optional[np.ndarray]:
+        """Body angular velocity the last knot must have ((3,)), or None when free."""
+        if self.rest:
+            return np.zeros(3)
+        return None if self.angular_velocity is None else np.asarray(self.angular_velocity, float)
+
+
+Auto = Literal["auto"]
 
 
 @dataclass(frozen=True)
 class ScheduleOptions:
-    steps: int = field(metadata=spec(ge=1, doc="contact phases"))
-    knots_per_phase: int = field(metadata=spec(ge=2, doc="intervals per phase"))
+    """The phase schedule: how many contact phases ("steps") and knots, and the time bounds.
+
+    ``steps`` and ``knots_per_phase`` may be ``auto``: the planner then chooses them
+    (:mod:`hopper_planner.schedule_search`) within ``max_steps`` and ``max_knots_per_phase``.
+    """
+
+    steps: Union[int, Auto] = field(metadata=spec(ge=1, doc="contact phases, or auto"))
+    knots_per_phase: Union[int, Auto] = field(metadata=spec(ge=2, doc="intervals per phase, or auto"))
     dt_min: float = field(metadata=spec(gt=0.0))
     dt_max: float = field(metadata=spec(gt=0.0))
     max_turn_per_interval: float = field(metadata=spec(gt=0.0, le=math.pi))
+    max_steps: int = field(metadata=spec(ge=1))
+    max_knots_per_phase: int = field(metadata=spec(ge=2))
+    nominal_knots_per_phase: int = field(metadata=spec(ge=2))
+    nominal_hop_length: float = field(metadata=spec(gt=0.0))
+    max_hop_length: float = field(metadata=spec(gt=0.0))
+    max_climb_per_flight: float = field(metadata=spec(gt=0.0))
+    turn_utilisation: float = field(metadata=spec(gt=0.0, le=1.0))
+    max_iterations_per_try: int = field(metadata=spec(ge=1))
+    max_tries: int = field(metadata=spec(ge=1))
 
     def check(self, key: str) -> None:
         if self.dt_max < self.dt_min:
             raise TaskError(f"{key}.dt_max", f"must be >= dt_min ({self.dt_min})")
+        if isinstance(self.steps, int) and self.steps > self.max_steps:
+            raise TaskError(f"{key}.steps", f"{self.steps} is more than max_steps ({self.max_steps})")
+        if isinstance(self.knots_per_phase, int) and self.knots_per_phase > self.max_knots_per_phase:
+            raise TaskError(f"{key}.knots_per_phase", f"{self.knots_per_phase} is more than "
+                            f"max_knots_per_phase ({self.max_knots_per_phase})")
+        if self.nominal_hop_length > self.max_hop_length:
+            raise TaskError(f"{key}.nominal_hop_length", f"must be <= max_hop_length "
+                            f"({self.max_hop_length})")
+
+    @property
+    def is_auto(self) -> bool:
+        return self.steps == "auto" or self.knots_per_phase == "auto"
 
     def phases(self) -> PhaseSchedule:
+        if self.is_auto:
+            raise ValueError("an automatic schedule has no phases until the planner chooses it")
         return PhaseSchedule(self.steps, self.knots_per_phase)
 
 
@@ -95,6 +154,10 @@ class OrientationConstraint:
     def check(self, key: str) -> None:
         if not isinstance(self.axis, str) and np.linalg.norm(self.axis) < 1e-9:
             raise TaskError(f"{key}.axis", "must be a non-zero vector")
+        if abs(self.angle) > 2.0 * math.pi + 1e-9:
+            raise TaskError(f"{key}.angle", f"{self.angle:g} is beyond 2π: angles are in "
+                            f"radians ({self.angle:g} degrees would be "
+                            f"{math.radians(self.angle):.4f})")
 
     def target(self, initial: np.ndarray) -> np.ndarray:
         """Target unit quaternion (4,) given the initial orientation (4,)."""
@@ -194,21 +257,39 @@ def load_task(name_or_path: str) -> Task:
 
 
 def check_task(task: Task) -> None:
-    """Cross-section checks; the reachability ones are necessary conditions, not sufficient."""
+    """Cross-section checks; the reachability ones are necessary conditions, not sufficient.
+    An automatic schedule is checked again per candidate by :func:`check_concrete`."""
     from hopper_planner.reachability import check_reachable
 
-    phases = task.phases
-    n_flights = len(phases.flight_phases)
-    for i, c in enumerate(task.constraints.orientation):
-        if c.flight_phase >= n_flights:
-            raise TaskError(f"constraints.orientation[{i}].flight_phase",
-                            f"there are only {n_flights} flight phases (numbered from 0)")
     gaps = task.terrain.gaps_along(np.asarray(task.initial.com[:2]), np.asarray(task.goal.com[:2]))
     for i, g in enumerate(task.constraints.gap_crossings or []):
         if g.gap >= len(gaps):
             raise TaskError(f"constraints.gap_crossings[{i}].gap",
                             f"the terrain has {len(gaps)} gaps (numbered from 0)")
+    check_reachable(task)
+    if not task.schedule.is_auto:
+        check_concrete(task)
+
+
+def check_concrete(task: Task) -> None:
+    """Checks of a task whose schedule is chosen (steps and knots_per_phase are numbers)."""
+    from hopper_planner.reachability import check_schedule
+
+    n_flights = len(task.phases.flight_phases)
+    for i, c in enumerate(task.constraints.orientation):
+        if c.flight_phase >= n_flights:
+            raise TaskError(f"constraints.orientation[{i}].flight_phase",
+                            f"there are only {n_flights} flight phases (numbered from 0)")
+    for i, g in enumerate(task.constraints.gap_crossings or []):
         if g.flight_phase >= n_flights:
             raise TaskError(f"constraints.gap_crossings[{i}].flight_phase",
                             f"there are only {n_flights} flight phases (numbered from 0)")
-    check_reachable(task)
+    check_schedule(task)
+
+
+def with_schedule(task: Task, steps: int, knots_per_phase: int) -> Task:
+    """`task` with a concrete schedule (checked)."""
+    concrete = task.replace(schedule=dataclasses.replace(task.schedule, steps=steps,
+                                                         knots_per_phase=knots_per_phase))
+    check_concrete(concrete)
+    return concrete

@@ -22,7 +22,7 @@ import numpy as np
 from hopper_planner import quaternion as Q
 from hopper_planner.plan import Plan
 from hopper_planner.options import ValidationOptions
-from hopper_planner.simulation import Trajectory, piecewise_linear, simulate
+from hopper_planner.simulation import Trajectory, hold, piecewise_linear, simulate, tilt
 from hopper_planner.task import Task
 
 _NORMAL_STEP = 1e-4  # m, central differences of the surface for its normal
@@ -52,6 +52,9 @@ class Metrics:
     plan_goal_error: float            # m, planned final CoM vs goal
     replay_com_rmse: np.ndarray       # (3,) m, with the plan's own torques replayed
     replay_max_orientation_error: float
+    final_speed: float = 0.0          # m/s, simulated CoM speed at the last knot
+    final_angular_speed: float = 0.0  # rad/s, simulated body rate at the last knot
+    final_tilt: float = 0.0           # rad, simulated body z axis from vertical at the last knot
 
 
 @dataclass
@@ -73,7 +76,9 @@ class Verdict:
         m = self.metrics
         head = (f"{'FEASIBLE' if self.feasible else 'INFEASIBLE'}: CoM RMSE "
                 f"[{m.com_rmse[0]:.2e}, {m.com_rmse[1]:.2e}, {m.com_rmse[2]:.2e}] m, "
-                f"max theta {m.max_orientation_error:.4f} rad, goal error {m.goal_error:.2e} m")
+                f"max theta {m.max_orientation_error:.4f} rad, goal error {m.goal_error:.2e} m, "
+                f"final speed {m.final_speed:.3f} m/s, angular speed "
+                f"{m.final_angular_speed:.3f} rad/s, tilt {np.degrees(m.final_tilt):.2f} deg")
         return "\n".join([head] + [f"  failed {c.name}: {c.message}" for c in self.failures])
 
 
@@ -234,7 +239,50 @@ def compute_metrics(task: Task, plan: Plan, sim: Trajectory, replay: Trajectory)
                    goal_error=float(np.linalg.norm(sim.com[-1] - goal)),
                    plan_goal_error=float(np.linalg.norm(plan.com[-1] - goal)),
                    replay_com_rmse=rmse(replay),
-                   replay_max_orientation_error=float(theta_replay.max()))
+                   replay_max_orientation_error=float(theta_replay.max()),
+                   final_speed=float(np.linalg.norm(sim.velocity[-1])),
+                   final_angular_speed=float(np.linalg.norm(sim.omega_body[-1])),
+                   final_tilt=float(tilt(sim.quat_wxyz[-1])))
+
+
+def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOptions) -> list[Check]:
+    """The final state the goal asks for, on the *simulated* motion: velocity and body rate at
+    the last knot and, for a rest goal, the tilt and what happens after the plan — simulated on
+    for ``rest_hold_time`` with the final force held, the robot must stay where it is."""
+    goal, end = task.goal, float(plan.t[-1])
+    last = plan.n_knots - 1
+    out = []
+    if goal.final_velocity is not None:
+        error = float(np.linalg.norm(sim.velocity[-1] - goal.final_velocity))
+        out.append(Check("final_velocity", error <= opt.max_final_speed_error, error,
+                         opt.max_final_speed_error, end, last, f"simulated final CoM velocity "
+                         f"{error:.3g} m/s from the goal's, tolerance {opt.max_final_speed_error}",
+                         kind="simulation"))
+    if goal.final_angular_velocity is not None:
+        error = float(np.linalg.norm(sim.omega_body[-1] - goal.final_angular_velocity))
+        out.append(Check("final_angular_velocity", error <= opt.max_final_angular_speed_error,
+                         error, opt.max_final_angular_speed_error, end, last, f"simulated final "
+                         f"body rate {error:.3g} rad/s from the goal's, tolerance "
+                         f"{opt.max_final_angular_speed_error}", kind="simulation"))
+    if goal.rest:
+        lean = float(tilt(sim.quat_wxyz[-1]))
+        out.append(Check("final_tilt", lean <= goal.max_tilt, lean, goal.max_tilt, end, last,
+                         f"simulated final tilt {np.degrees(lean):.2f} deg, at most "
+                         f"{np.degrees(goal.max_tilt):.2f} (goal.max_tilt)", kind="simulation"))
+        after = hold(task.robot, sim, plan.foot[-1], plan.force[-1], opt.rest_hold_time,
+                     opt.simulation())
+        drift = float(np.max(np.linalg.norm(after.com - after.com[0], axis=1)))
+        speed = float(np.max(np.linalg.norm(after.velocity, axis=1)))
+        rate = float(np.max(np.linalg.norm(after.omega_body, axis=1)))
+        lean = float(np.max(tilt(after.quat_wxyz)))
+        held = (drift <= opt.max_rest_drift and speed <= opt.max_final_speed_error
+                and rate <= opt.max_final_angular_speed_error and lean <= goal.max_tilt)
+        out.append(Check("rest_holds", held, drift, opt.max_rest_drift, end + opt.rest_hold_time,
+                         None, f"held {opt.rest_hold_time} s after the plan with its final force: "
+                         f"CoM moves {drift:.3g} m (at most {opt.max_rest_drift}), speed up to "
+                         f"{speed:.3g} m/s, rate up to {rate:.3g} rad/s, tilt up to "
+                         f"{np.degrees(lean):.2f} deg", kind="simulation"))
+    return out
 
 
 def validate(task: Task, plan: Plan, opt: ValidationOptions) -> Verdict:
@@ -245,6 +293,6 @@ def validate(task: Task, plan: Plan, opt: ValidationOptions) -> Verdict:
     dense = interpolate(plan, opt.samples_per_interval)
     checks = (friction_checks(task, plan, opt) + complementarity_checks(task, dense, opt)
               + terrain_checks(task, plan, dense, opt) + [kinematic_check(task, dense, opt)]
-              + tracking_checks(metrics, plan, opt))
+              + tracking_checks(metrics, plan, opt) + terminal_checks(task, plan, sim, opt))
     return Verdict(feasible=all(c.passed for c in checks), metrics=metrics, checks=checks,
                    simulated=sim)

@@ -120,8 +120,14 @@ class Client(Node):
     def header(self, frame: str | None = None) -> Header:
         return Header(stamp=self.get_clock().now().to_msg(), frame_id=self.frame if frame is None else frame)
 
-    def send_map(self, grid: conv.HeightGrid, frame: str | None = None) -> None:
-        self.map_pub.publish(conv.grid_to_pointcloud(grid, self.header(frame)))
+    def send_map(self, grid: conv.HeightGrid, frame: str | None = None, wait: float = 0.0) -> None:
+        """Publish a height map; with `wait` > 0, block until the planner accepted it."""
+        header = self.header(frame)
+        self.map_pub.publish(conv.grid_to_pointcloud(grid, header))
+        if wait > 0.0:
+            stamp = "{}.{:09d}".format(*conv.stamp_key(header.stamp))
+            assert wait_for(lambda: any(s.get("map_stamp") == stamp and s["state"] == "accepted"
+                                        for s in self.states()), wait), "map not accepted"
 
     def send_goal(self, x: float, y: float, z: float = 0.0, q=(1.0, 0.0, 0.0, 0.0),
                   frame: str | None = None) -> None:

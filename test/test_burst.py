@@ -29,7 +29,7 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
             with spinning(context, [client]):
                 assert wait_for(lambda: client.goal_pub.get_subscription_count() > 0, 30.0)
                 assert wait_for(lambda: client.odom_pub.get_subscription_count() > 0, 30.0)
-                client.send_map(flat_grid())  # a new map: the first request compiles the NLP
+                client.send_map(flat_grid(), wait=30.0)  # a new map: the first request compiles the NLP
                 time.sleep(0.5)
                 probes, stop = [], threading.Event()
 

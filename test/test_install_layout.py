@@ -77,12 +77,12 @@ def test_installed_planner_node_answers_over_dds(install):
             with spinning(context, [client]):
                 assert wait_for(lambda: client.goal_pub.get_subscription_count() > 0, 30.0)
                 assert wait_for(lambda: client.map_pub.get_subscription_count() > 0, 10.0)
-                client.send_map(flat_grid())
+                client.send_map(flat_grid(), wait=30.0)
                 client.send_goal(0.0, 0.4, 0.0)
                 done = wait_for(lambda: any(s.get("state") in ("succeeded", "failed")
                                             for s in client.states()), 120.0)
                 assert done, client.states()
-                assert client.states()[-1]["state"] == "succeeded", client.states()
+                assert client.states()[-1]["state"] == "succeeded", client.got["status"][-1]
                 assert wait_for(lambda: client.count("plan") == 1, 10.0)
                 end = client.last("plan").points[-1].transforms[0].translation
                 assert abs(end.y - 0.4) < 1e-6 and abs(end.z - 1.1) < 1e-6

@@ -50,7 +50,7 @@ def test_hundred_plans_without_leaks(processes):
         with spinning(context, [client]):
             assert wait_for(lambda: client.goal_pub.get_subscription_count() > 0, 30.0)
             assert wait_for(lambda: client.map_pub.get_subscription_count() >= 2, 30.0)
-            client.send_map(flat_grid())
+            client.send_map(flat_grid(), wait=30.0)
             samples = {}
             for i in range(PLANS):
                 if i == 5:  # after warm-up: every structure compiled, caches filled

@@ -127,8 +127,11 @@ def test_partly_unknown_map_is_filled_and_planned(system):
     ("robot.force_gain_max", 0.1, "Infeasible_Problem_Detected"),  # cannot carry its weight
 ])
 def test_failing_solve_reports_ipopt_status_and_publishes_nothing(system, parameter, value, ipopt):
+    """With a fixed schedule (3 steps x 10) the one solve's IPOPT status is reported."""
     planner, client = system
     old = planner.get_parameter(parameter).value
+    fixed = [Parameter("schedule.steps", value=3), Parameter("schedule.knots_per_phase", value=10)]
+    assert all(r.successful for r in planner.set_parameters(fixed))
     assert planner.set_parameters([Parameter(parameter, value=value)])[0].successful
     try:
         start, plans = len(client.states()), client.count("plan")
@@ -145,4 +148,23 @@ def test_failing_solve_reports_ipopt_status_and_publishes_nothing(system, parame
         assert client.count("plan") == plans  # no plan, and the old one is not re-sent as new
         assert conv.stamp_key(client.last("plan").header.stamp) == last_stamp
     finally:
-        planner.set_parameters([Parameter(parameter, value=old)])
+        planner.set_parameters([Parameter(parameter, value=old),
+                                Parameter("schedule.steps", value="auto"),
+                                Parameter("schedule.knots_per_phase", value="auto")])
+
+
+def test_an_automatic_schedule_that_fails_says_what_it_tried(system):
+    planner, client = system
+    assert planner.set_parameters([Parameter("robot.force_gain_max", value=0.1)])[0].successful
+    try:
+        start = len(client.states())
+        client.send_goal(0.0, 0.9, 0.0)
+        assert wait_for(lambda: any(s["state"] in ("succeeded", "failed")
+                                    for s in client.states()[start:]), TIMEOUT)
+        final = client.states()[-1]
+        assert final["state"] == "failed" and final["schedule"] == "automatic", final
+        assert final["schedule_tries"].count("failed") + final["schedule_tries"].count(
+            "not tried") >= 2, final["schedule_tries"]
+        assert "tried:" in client.got["status"][-1].status[0].message
+    finally:
+        planner.set_parameters([Parameter("robot.force_gain_max", value=2.5)])

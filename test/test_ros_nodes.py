@@ -53,7 +53,7 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
     start, counts = len(client.states()), {k: client.count(k) for k in client.got}
     client.send_goal(0.0, 0.9, 0.0)  # z = 0: stand there
     assert wait_for(_finished(client, start), TIMEOUT), client.states()
-    states = client.states()[start:]
+    states = [s for s in client.states()[start:] if "request" in s]
     assert [s["state"] for s in states] == ["solving", "succeeded"], states
     assert float(states[-1]["max_violation"]) <= 5e-5
     outputs = ("plan", "forces", "com_path", "foot_path", "markers", "verdict", "simulated_path")
@@ -64,14 +64,19 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
     stamps = {conv.stamp_key(m.header.stamp) for m in (plan, forces, com_path, foot_path)}
     assert len(stamps) == 1 and plan.header.frame_id == "map"
     assert states[-1]["plan_stamp"] == "{}.{:09d}".format(*stamps.pop())
-    assert plan.joint_names == ["com", "foot"] and len(plan.points) == 51
+    steps, knots = int(states[-1]["steps"]), int(states[-1]["knots_per_phase"])
+    n = (2 * steps - 1) * knots + 1  # the schedule the node chose for this goal
+    assert plan.joint_names == ["com", "foot"] and len(plan.points) == n
     t = [conv.seconds(p.time_from_start) for p in plan.points]
     assert np.all(np.diff(t) > 0)
     final = plan.points[-1].transforms[0].translation
     assert np.allclose([final.x, final.y, final.z], [0.0, 0.9, 1.1], atol=1e-6)  # terrain + h_b
     assert forces.joint_names == ["foot_fx", "foot_fy", "foot_fz"]
     assert max(p.effort[2] for p in forces.points) > 80 * 9.81  # it pushes off
-    assert len(com_path.poses) == 51 and len(foot_path.poses) == 51
+    assert len(com_path.poses) == n and len(foot_path.poses) == n
+    end = plan.points[-1].velocities[0]  # goals end at rest by default (goal.rest)
+    assert np.allclose([end.linear.x, end.linear.y, end.linear.z, end.angular.x, end.angular.y,
+                        end.angular.z], 0.0, atol=1e-6)
     namespaces = {m.ns for m in markers.markers}
     assert {"body", "foot", "force", "terrain"} <= namespaces
     verdict = conv.status_values(client.last("verdict"))
@@ -97,7 +102,7 @@ def test_second_goal_preempts_the_running_solve(system):
     client.send_goal(0.0, 0.9, 1.15)
     assert wait_for(lambda: any(s.get("state") == "succeeded" for s in client.states()[start:]), TIMEOUT)
     assert wait_for(lambda: client.count("plan") > plans, 5.0)
-    states = client.states()[start:]
+    states = [s for s in client.states()[start:] if "request" in s]
     finals = [s for s in states if s["state"] != "solving"]
     assert [s["state"] for s in finals] == ["preempted", "succeeded"], states
     assert client.count("plan") == plans + 1  # the preempted solve published nothing
@@ -203,6 +208,7 @@ def test_markers_forces_and_status_levels_keep_msg_docs_promises(system):
         assert list(forces.points[k].effort) == [0.0, 0.0, 0.0]
         assert list(forces.points[k + 1].effort) == [0.0, 0.0, 0.0]
     expected = {"solving": DiagnosticStatus.OK, "succeeded": DiagnosticStatus.OK,
+                "accepted": DiagnosticStatus.OK,
                 "preempted": DiagnosticStatus.WARN, "failed": DiagnosticStatus.ERROR}
     seen = _levels(client)
     assert {s for s, _ in seen} >= {"solving", "succeeded", "preempted"}

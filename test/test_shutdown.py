@@ -29,7 +29,7 @@ def test_destroying_the_node_during_a_solve_stops_the_worker():
         client = Client(context)
         with spinning(context, [client]):
             with spinning(context, [planner], threads=1):
-                client.send_map(flat_grid())
+                client.send_map(flat_grid(), wait=30.0)
                 assert wait_for(lambda: planner._grid is not None, 10.0)
                 client.send_goal(0.0, 0.9, 0.0)
                 assert wait_for(_solving(client), 30.0)
@@ -51,7 +51,7 @@ def test_sigint_during_a_solve_exits_cleanly():
             with spinning(context, [client]):
                 assert wait_for(lambda: client.goal_pub.get_subscription_count() > 0, 30.0)
                 assert wait_for(lambda: client.map_pub.get_subscription_count() > 0, 10.0)
-                client.send_map(flat_grid())
+                client.send_map(flat_grid(), wait=30.0)
                 client.send_goal(0.0, 0.9, 0.0)
                 assert wait_for(_solving(client), 30.0), client.states()
                 time.sleep(1.2)

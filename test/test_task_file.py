@@ -46,7 +46,14 @@ def with_change(path: str, value):
     ("schedule.dt_max", 0.001, "schedule.dt_max", "must be >= dt_min"),
     ("initial.orientation", [1.0, 1.0, 0.0, 0.0], "initial.orientation", "unit quaternion"),
     ("initial.velocity", None, "initial.velocity", "required key is missing"),
-    ("goal", None, "goal", "required key is missing"),
+    ("goal", None, "goal.com", "required key is missing"),
+    ("goal.rest", "yes", "goal.rest", "expected true or false"),
+    ("goal.velocity", [1.0, 0.0, 0.0], "goal.velocity", None),  # fine without rest: no error
+    ("goal.max_tilt", 0.0, "goal.max_tilt", "must be > 0"),
+    ("schedule.steps", "many", "schedule.steps", "must be one of auto"),
+    ("schedule.steps", 13, "schedule.steps", "more than max_steps"),
+    ("constraints.orientation", [{"flight_phase": 0, "at": "middle", "axis": "x", "angle": 180}],
+     "constraints.orientation[0].angle", "angles are in radians"),
     ("goal.com", [0.0, 0.9, float("inf")], "goal.com[2]", "finite"),
     ("goal.com", [0.0, 0.9, 0.1], "goal.com", "above the terrain"),
     ("goal.com", [0.0, 200.0, 1.1], "goal.com", "cover at most"),
@@ -59,10 +66,20 @@ def with_change(path: str, value):
      "constraints.orientation[0].at", "must be one of"),
 ])
 def test_bad_task_files_name_the_key(path, value, key, reason):
+    if reason is None:
+        task_from_dict(with_change(path, value))
+        return
     with pytest.raises(TaskError) as error:
         task_from_dict(with_change(path, value))
     assert error.value.key == key
     assert reason in str(error.value)
+
+
+def test_rest_contradicting_a_final_velocity_is_refused():
+    data = with_change("goal.rest", True)
+    data["goal"]["velocity"] = [0.5, 0.0, 0.0]
+    with pytest.raises(TaskError, match="contradicts goal.rest"):
+        task_from_dict(data)
 
 
 def test_shipped_tasks_parse_with_paper_values():

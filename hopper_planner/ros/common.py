@@ -26,7 +26,9 @@ DESCRIPTIONS = {
     "quaternion_tolerance": "largest |norm - 1| accepted in goal and odometry quaternions",
     "cache_size": "compiled NLPs kept in memory (one per terrain and problem structure)",
     "robot": "rigid-body model (Table I of the paper)",
-    "schedule": "phase schedule: steps = contact phases, knots_per_phase, dt bounds",
+    "schedule": "phase schedule: steps = contact phases (or auto), knots_per_phase (or auto), "
+                "dt bounds",
+    "goal": "how goals end: rest (stop upright at the goal) and max_tilt (rad)",
     "solver": "IPOPT options: tolerance, iteration and wall-time limits",
     "cost": "objective weights (0 = feasibility problem)",
     "initial": "start state used until an Odometry message arrives",
@@ -37,7 +39,8 @@ DESCRIPTIONS = {
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
     "crop_margin": "metres of height map kept around a plan for its checks",
 }
-TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial")
+TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial", "goal")
+DYNAMIC = ("schedule.steps", "schedule.knots_per_phase")  # an integer or "auto"
 
 
 def latched(depth: int = 1) -> QoSProfile:
@@ -82,7 +85,8 @@ def declare_from_config(node: Node, node_name: str) -> None:
     for name, value in config_defaults(node_name).items():
         section = name.split(".")[0]
         node.declare_parameter(name, value, ParameterDescriptor(
-            name=name, description=DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, ""))))
+            name=name, description=DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, "")),
+            dynamic_typing=name in DYNAMIC))
 
 
 def parameter_values(node: Node, node_name: str, changes: Optional[list] = None) -> dict[str, Any]:

@@ -337,6 +337,7 @@ def plan_markers(plan: Plan, header: Header, body_size: Sequence[float], snapsho
 # -- status -----------------------------------------------------------------------------------
 
 LEVELS = {"solving": DiagnosticStatus.OK, "succeeded": DiagnosticStatus.OK,
+          "accepted": DiagnosticStatus.OK,
           "preempted": DiagnosticStatus.WARN, "failed": DiagnosticStatus.ERROR,
           "rejected": DiagnosticStatus.ERROR, "OK": DiagnosticStatus.OK,
           "ERROR": DiagnosticStatus.ERROR}

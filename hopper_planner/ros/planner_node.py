@@ -116,7 +116,10 @@ class PlannerNode(common.SettingsNode):
             self._grid = grid
             self._grid_version += 1
         rows, cols = grid.heights.shape
-        self.get_logger().info(f"height map {rows} x {cols} at {grid.resolution:.3g} m")
+        text = f"height map {rows} x {cols} cells at {grid.resolution:.3g} m"
+        self.get_logger().info(text)
+        self._status("accepted", text, input="height_map",
+                     map_stamp="{}.{:09d}".format(*conv.stamp_key(msg.header.stamp)))
 
     def _on_odometry(self, msg: Odometry) -> None:
         settings = self._settings
@@ -172,7 +175,7 @@ class PlannerNode(common.SettingsNode):
         goal = inputs.goal.copy()
         if goal[2] == 0.0:  # "stand there": nominal height above the terrain
             goal[2] = float(terrain.height(goal[None, :2])[0]) + s.trial.robot.nominal_height
-        data["goal"] = {"com": goal.tolist()}
+        data["goal"] = {"com": goal.tolist(), "rest": s["goal.rest"], "max_tilt": s["goal.max_tilt"]}
         if s["use_goal_orientation"]:
             data["goal"]["orientation"] = inputs.goal_orientation.tolist()
         return task_from_dict(data, name="goal", terrain=terrain)
@@ -186,7 +189,10 @@ class PlannerNode(common.SettingsNode):
             self._status("solving", f"planning to ({goal})", request=request.id)
             plan = self._planner.plan(task, stop=request.stop)
         except HopperPlannerError as error:
-            self._status("failed", str(error), request=request.id)
+            if request.stop.is_set():  # preempted before anything was solved
+                self._status("preempted", f"stopped for a newer goal ({error})", request=request.id)
+            else:
+                self._status("failed", str(error), request=request.id)
             return
         except Exception as error:  # never let the worker die; say what happened
             self.get_logger().error(traceback.format_exc())
@@ -197,6 +203,11 @@ class PlannerNode(common.SettingsNode):
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "max_violation": f"{stats.max_violation:.3g}"}
+        if plan.schedule is not None:
+            report = plan.schedule
+            values.update(steps=report.steps, knots_per_phase=report.knots_per_phase,
+                          schedule="automatic" if report.automatic else "as given",
+                          schedule_tries="; ".join(a.line() for a in report.attempts))
         if request.stop.is_set() and not stats.success:
             self._status("preempted", "stopped for a newer goal", **values)
             return

@@ -120,7 +120,15 @@ class SimulatorNode(common.SettingsNode):
         data["initial"] = {"com": plan.com[0].tolist(), "velocity": plan.velocity[0].tolist(),
                            "orientation": plan.quat_wxyz[0].tolist(),
                            "angular_velocity": plan.omega_body[0].tolist()}
-        data["goal"] = {"com": plan.com[-1].tolist()}
+        # the simulated end must match the end the plan claims; a plan that claims to stop is
+        # also simulated on after its end (goal.rest), to see that it stays stopped
+        still = max(np.linalg.norm(plan.velocity[-1]), np.linalg.norm(plan.omega_body[-1]))
+        data["goal"] = dict(settings.base.get("goal", {}), com=plan.com[-1].tolist())
+        if still <= settings["contact_speed"]:
+            data["goal"]["rest"] = True
+        else:
+            data["goal"].update(rest=False, velocity=plan.velocity[-1].tolist(),
+                                angular_velocity=plan.omega_body[-1].tolist())
         terrain = settings.trial.terrain
         if grid is not None:
             window = common.crop_grid(grid, np.concatenate([plan.com[:, :2], plan.foot[:, :2]]),
@@ -144,6 +152,9 @@ def verdict_values(verdict: Verdict) -> dict[str, str]:
               "com_rmse_z": f"{m.com_rmse[2]:.4g}",
               "max_theta_rad": f"{m.max_orientation_error:.4g}",
               "final_error_m": f"{m.goal_error:.4g}",
+              "final_speed_mps": f"{m.final_speed:.4g}",
+              "final_angular_speed_radps": f"{m.final_angular_speed:.4g}",
+              "final_tilt_rad": f"{m.final_tilt:.4g}",
               "replay_max_theta_rad": f"{m.replay_max_orientation_error:.4g}"}
     for check in verdict.checks:
         values[f"check.{check.name}"] = ("ok: " if check.passed else "FAILED: ") + check.message

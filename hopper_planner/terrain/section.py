@@ -1,0 +1,84 @@
+"""The terrain along the straight way from start to goal: where the foot may land, and how much
+higher each landable stretch lies than the one before it.
+
+A point is *landable* when the contact constraints could hold there: the terrain's
+ρ-neighbourhood rises at most ``landing_flatness`` above the surface (the formulation's
+landing condition) and it lies outside every gap band, ``gap_edge_margin`` from its edges.
+Used by the prechecks (the largest climb one flight must make) and by the initial guess
+(footholds snapped to landable ground).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from hopper_planner.task import Task
+
+
+@dataclass
+class Section:
+    """Samples along the way; arrays of shape (M,)."""
+
+    start: np.ndarray      # (2,) start xy
+    direction: np.ndarray  # (2,) unit vector towards the goal (zero if they coincide)
+    s: np.ndarray          # distance from the start along the way (m)
+    height: np.ndarray     # sharp terrain height
+    landable: np.ndarray   # bool
+
+    def xy(self, s: np.ndarray) -> np.ndarray:
+        """Points (..., 2) at distances s along the way."""
+        return self.start + np.asarray(s)[..., None] * self.direction
+
+    def nearest_landable(self, s: float) -> float:
+        """The landable sample nearest to distance s (s itself if none is landable)."""
+        if not self.landable.any():
+            return float(s)
+        candidates = self.s[self.landable]
+        return float(candidates[np.argmin(np.abs(candidates - s))])
+
+    def climbs(self) -> list[tuple[float, float, float]]:
+        """(rise, s_from, s_to) between consecutive landable stretches, largest rise first.
+        A wall between two stretches is one climb; stairs are one climb per stair."""
+        runs = _runs(self.landable)
+        out = []
+        for (a0, a1), (b0, b1) in zip(runs, runs[1:]):
+            top_a = float(np.max(self.height[a0:a1]))
+            low_b = float(np.min(self.height[b0:b1]))
+            out.append((low_b - top_a, float(self.s[a1 - 1]), float(self.s[b0])))
+        return sorted(out, reverse=True)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) index ranges of consecutive True values."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
+
+
+MAX_SAMPLES = 20_000  # a bound on the work, whatever the distance
+
+
+def section(task: "Task", resolution: float) -> Section:
+    """Sample the way from the task's start to its goal every `resolution` metres (coarser
+    when that would take more than MAX_SAMPLES samples)."""
+    start = np.asarray(task.initial.com[:2], float)
+    goal = np.asarray(task.goal.com[:2], float)
+    length = float(np.linalg.norm(goal - start))
+    direction = (goal - start) / length if length > 0.0 else np.zeros(2)
+    count = min(MAX_SAMPLES, max(2, int(np.ceil(length / resolution)) + 1))
+    s = np.linspace(0.0, length, count)
+    xy = start + s[:, None] * direction
+    terrain = task.terrain
+    clearance = task.formulation.clearance
+    height = terrain.height(xy)
+    flat = (terrain.numeric("envelope", xy, clearance.foot_dilation)
+            - terrain.numeric("surface", xy)) <= clearance.landing_flatness
+    outside_gaps = np.ones(s.size, bool)
+    for band in terrain.gaps_along(start, goal):
+        c = band.coordinate(xy)
+        margin = clearance.gap_edge_margin
+        outside_gaps &= (c <= band.start - margin) | (c >= band.end + margin)
+    return Section(start=start, direction=direction, s=s, height=height,
+                   landable=flat & outside_gaps)

@@ -267,3 +267,27 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
         if needle == "INFEASIBLE":
             assert values["feasible"] == "False"
             assert values["check.friction_cone"].startswith("FAILED")
+
+
+def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
+    from ros_helpers import flat_grid
+
+    planner, _, client = system
+    client.send_map(flat_grid(x=(-1.0, 1.0), y=(-2.4, 4.8), res=0.04), wait=30.0)
+    start = len(client.states())
+    verdicts = client.count("verdict")
+    client.send_goal(0.0, 3.6, 0.0)  # the start is (0, -1.4): 5 m away, "stand there"
+    assert wait_for(_finished(client, start), TIMEOUT), client.states()
+    final = [s for s in client.states()[start:] if "request" in s][-1]
+    assert final["state"] == "succeeded", final
+    assert final["schedule"] == "automatic" and int(final["steps"]) >= 3, final
+    assert "chosen" in final["schedule_tries"]
+    end = client.last("plan").points[-1]
+    twist = end.velocities[0]
+    assert np.allclose([twist.linear.x, twist.linear.y, twist.linear.z], 0.0, atol=1e-6)
+    assert np.allclose([end.transforms[0].translation.y, end.transforms[0].translation.z],
+                       [3.6, 1.1], atol=1e-6)
+    assert wait_for(lambda: client.count("verdict") > verdicts, TIMEOUT)
+    verdict = conv.status_values(client.last("verdict"))
+    assert verdict["feasible"] == "True", verdict
+    assert verdict["check.rest_holds"].startswith("ok") and float(verdict["final_speed_mps"]) < 0.05

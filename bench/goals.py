@@ -65,6 +65,31 @@ def run(case: dict, planner: Planner) -> dict:
     return row
 
 
+REFUSALS = {
+    "goal 30 m away, max_steps 6": dict(goal_task("far", 30.0), schedule={"max_steps": 6}),
+    "3 m wall": dict(goal_task("wall", 2.0), terrain={"ground_height": 0.0, "features": [
+        {"type": "block", "axis": "y", "start": 1.0, "end": 5.0, "height": 3.0}]},
+        goal={"com": [0.0, 2.0, 4.1], "rest": True}),
+    "angle in degrees": dict(goal_task("degrees", 2.0), constraints={"orientation": [
+        {"flight_phase": 0, "at": "middle", "axis": "x", "angle": -180}]}),
+    "steps: 1 across a gap": dict(goal_task("gap", 2.0), schedule={"steps": 1}, terrain={
+        "ground_height": 0.0, "features": [{"type": "gap", "axis": "y", "start": 0.5,
+                                            "end": 1.5, "depth": 3.0}]}),
+}
+
+
+def refusal(name: str, case: dict, planner: Planner) -> dict:
+    from hopper_planner.errors import HopperPlannerError
+
+    start = time.perf_counter()
+    try:
+        planner.plan(task_from_dict(case, name=name))
+        message = "NOT REFUSED"
+    except HopperPlannerError as error:
+        message = str(error)
+    return {"case": name, "seconds": time.perf_counter() - start, "message": message}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, default=Path(__file__).with_suffix(".json"))
@@ -81,7 +106,11 @@ def main() -> None:
                if "feasible" in r else "-")
         print(f"{r['case']:<22} {'yes' if r['success'] else 'NO':<3} {schedule:>7} {r['tries']:>5} "
               f"{r['iterations']:>5} {r['build_s']:8.2f} {r['solve_s']:8.3f} {r['wall_s']:7.2f} {end}")
-    args.json.write_text(json.dumps(rows, indent=1))
+    refused = [refusal(name, case, planner) for name, case in REFUSALS.items()]
+    print(f"\n{'impossible request':<30} {'s':>5}  message")
+    for r in refused:
+        print(f"{r['case']:<30} {r['seconds']:5.2f}  {r['message'][:150]}")
+    args.json.write_text(json.dumps({"goals": rows, "refusals": refused}, indent=1))
     print(f"written {args.json}")
 
 

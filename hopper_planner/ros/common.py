@@ -1,7 +1,9 @@
 """What both nodes share: parameters from config/planner.yaml, QoS, frames, height maps."""
 from __future__ import annotations
 
+import logging
 import threading
+import time
 from collections import OrderedDict
 from typing import Any, Callable, Optional
 
@@ -249,11 +251,20 @@ class BackgroundSpin:
         return self
 
     def stop(self, timeout: float) -> bool:
-        """Stop spinning, join the thread, shut the executor down; True when all ended."""
+        """Stop spinning, join the thread, let callbacks already handed to a thread pool
+        finish (a MultiThreadedExecutor keeps them in ``_futures``; nodes destroyed under a
+        running callback make it fail), then shut the executor down; True when all ended."""
         self._stop.set()
         self._thread.join(timeout)
         if self._thread.is_alive():
             return False
+        end = time.monotonic() + timeout
+        pending = list(getattr(self.executor, "_futures", []))
+        while any(not f.done() for f in pending) and time.monotonic() < end:
+            time.sleep(0.005)
+        for future in pending:
+            if future.done() and future.exception() is not None:
+                logging.getLogger(__name__).error("callback failed: %r", future.exception())
         return bool(self.executor.shutdown(timeout_sec=timeout))
 
 

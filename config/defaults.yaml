@@ -59,13 +59,14 @@ formulation:
   quaternion_component_bound: 1.1        # box on knot quaternion components (unit anyway); without it
                                          # the gap task took 53 IPOPT iterations instead of 17
   clearance:                             # foot and body clearance between knots, against the sharp terrain
-    samples_per_interval: 4              # clearance is imposed at this many points per interval (knots included)
-    foot_dilation: 0.04                  # rho: samples may be at most this far apart horizontally
-    body_dilation: 0.1
+    samples_per_interval: 4              # M: each interval is checked at M + 1 points, ends included; the
+                                         # envelope there is dilated by radius + (horizontal travel) / M
+    foot_radius: 0.02                    # m: the foot clears the terrain dilated by this
     foot_margin: 0.005                   # extra height above the envelope
     body_margin: 0.01
-    landing_flatness: 0.01               # at touchdown/lift-off the foot's rho-neighbourhood rises at most this
+    landing_flatness: 0.01               # at touchdown/lift-off the ground within the dilation rises at most this
     gap_edge_margin: 0.05                # footholds keep this far from a gap's edge
+    travel_smoothing: 0.001              # m: |travel| is sqrt(dx^2 + dy^2 + this^2), differentiable at 0
   terrain_smoothing:
     height_tolerance: 0.005              # smoothing of each kink of an analytic profile, as a height error
     wall_slope: 20.0                     # slope that replaces vertical walls of gaps and blocks
@@ -76,6 +77,8 @@ formulation:
     map_margin: 0.3                      # positions stay this far inside a gridded map
     gap_depth: 0.3                       # a run of terrain this far below the ground on both sides ...
     gap_width_max: 1.5                   # ... within this distance, on the start-goal line, is a gap
+    max_dilation: 1.0                    # m: the envelope spline covers dilations up to this
+    dilation_levels: 8                   # uniform dilation knots (one coarse cell apart), then x1.25
 
 guess:                                   # automatic initial guess ("linearly spaced", Section III)
   flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way

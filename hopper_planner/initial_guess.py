@@ -42,7 +42,10 @@ def _flight_bump(t: Task, a: np.ndarray, b: np.ndarray) -> float:
     """Apex height of the foot arc above the chord from a to b (3,), clearing the envelope."""
     s = np.linspace(0.0, 1.0, _ARC_SAMPLES)
     chord = a[None, :] + s[:, None] * (b - a)[None, :]
-    envelope = t.terrain.numeric("envelope", chord[:, :2], t.formulation.clearance.foot_dilation)
+    clearance = t.formulation.clearance
+    per_interval = np.linalg.norm(b[:2] - a[:2]) / t.schedule.knots_per_phase
+    dilation = clearance.foot_radius + per_interval / clearance.samples_per_interval
+    envelope = t.terrain.numeric("envelope", chord[:, :2], dilation)
     need = np.max(envelope - chord[:, 2])
     return max(0.0, need) + t.guess.flight_clearance
 

@@ -40,12 +40,12 @@ class SolverOptions:
 @dataclass(frozen=True)
 class ClearanceOptions:
     samples_per_interval: int = field(metadata=spec(ge=1))
-    foot_dilation: float = field(metadata=spec(gt=0.0))
-    body_dilation: float = field(metadata=spec(gt=0.0))
+    foot_radius: float = field(metadata=spec(ge=0.0))
     foot_margin: float = field(metadata=spec(ge=0.0))
     body_margin: float = field(metadata=spec(ge=0.0))
     landing_flatness: float = field(metadata=spec(gt=0.0))
     gap_edge_margin: float = field(metadata=spec(ge=0.0))
+    travel_smoothing: float = field(metadata=spec(gt=0.0))
 
 
 @dataclass(frozen=True)

@@ -158,7 +158,7 @@ def _check_positions(task: "Task") -> None:
 
 def _check_climbs(task: "Task") -> None:
     limit = task.schedule.max_climb_per_flight
-    way = section(task, task.formulation.clearance.foot_dilation / 2.0)
+    way = section(task, task.formulation.clearance.foot_radius)
     climbs = way.climbs()
     if climbs and climbs[0][0] > limit:
         rise, a, b = climbs[0]

@@ -144,7 +144,7 @@ class ConeUse:
     pyramid_violation: float   # max over knots of |f_t1| + |f_t2| - μ f_n, in m g
     bound_violation: float     # max over knots of the shortfall of γ ∈ [0, γ_max], in m g
     friction_use: float        # max (|f_t1| + |f_t2|) / (μ f_n) over loaded knots
-    force_use: float           # max f_n / (4 γ_max m g) over knots
+    force_use: float           # max over knots of the smallest possible max_i γ_i, / γ_max
 
 
 def cone_use(task, plan, load: float = 0.05) -> ConeUse:
@@ -161,7 +161,10 @@ def cone_use(task, plan, load: float = 0.05) -> ConeUse:
         bound = max(bound, max(abs(u), s - 2 * gmax + abs(v)) - min(2 * gmax - abs(u), s - abs(v)))
         if s > load:
             friction = max(friction, (abs(u) + abs(v)) / s)
-        force = max(force, s / (4 * gmax))
+        # the decomposition with the smallest largest gain: γ1,2 = (A ± u)/2, γ3,4 = (B ± v)/2,
+        # A + B = s, balanced where the friction pyramid allows
+        a = min(max((s + abs(v) - abs(u)) / 2, abs(u)), max(s - abs(v), abs(u)))
+        force = max(force, max(a + abs(u), s - a + abs(v)) / 2 / gmax)
     return ConeUse(pyramid, max(bound, 0.0), friction, force)
 
 

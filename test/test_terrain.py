@@ -2,15 +2,16 @@
 import numpy as np
 import pytest
 
+import dataclasses
+
 from hopper_planner.errors import TerrainError
-from hopper_planner.terrain import Block, FeatureTerrain, Gap, GridTerrain, Ridge
+from hopper_planner.task import load_task
+from hopper_planner.terrain import Block, FeatureTerrain, Gap, GridTerrain, Ridge, Slope
 from hopper_planner.terrain import smooth
 from hopper_planner.terrain.features import SmoothingOptions
-from hopper_planner.terrain.grid import GridOptions
 
 SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=20.0)
-GRID = GridOptions(max_cells=22500, max_unknown_fraction=0.5, max_input_cells=4_000_000,
-                   gap_depth=0.3, gap_width_max=1.5)
+GRID = dataclasses.replace(load_task("obstacle").formulation.height_map, max_input_cells=4_000_000)
 
 
 @pytest.mark.parametrize("width", [1e-4, 1e-2, 0.04])
@@ -39,6 +40,12 @@ FEATURES = [
     [Block("block", "x", 0.2, 0.6, 0.3)],
     [Ridge("ridge", "y", -0.8, 0.4, 0.2), Gap("gap", "y", 0.1, 0.6, 1.0),
      Block("block", "x", -0.3, 0.3, 0.15)],
+    # finite extent: a box, a ridge segment, a square pit, a ramp of finite width, a descent
+    [Block("block", "y", -0.4, 0.1, 0.5, x=(-0.3, 0.2))],
+    [Ridge("ridge", "x", 0.1, 0.3, 0.4, y=(-1.0, 0.5))],
+    [Gap("gap", "y", -0.3, 0.3, 1.5, x=(-0.4, 0.4))],
+    [Slope("slope", "y", -0.5, 0.5, 0.7, x=(-0.2, 0.6)), Slope("slope", "x", 0.4, 0.9, -0.3)],
+    [Gap("gap", "y", -0.2, 0.05, 2.0, x=(-0.1, 0.1))],  # narrower than its walls' run
 ]
 
 
@@ -116,8 +123,7 @@ def test_bad_grids_are_rejected_with_a_reason(heights, message):
 
 
 def test_oversized_grid_rejected_and_large_grid_reduced():
-    small = GridOptions(max_cells=400, max_unknown_fraction=0.5, max_input_cells=10_000,
-                        gap_depth=0.3, gap_width_max=1.5)
+    small = dataclasses.replace(GRID, max_cells=400, max_input_cells=10_000)
     with pytest.raises(TerrainError, match="limit"):
         GridTerrain(np.zeros((101, 100)), 0.01, (0.0, 0.0), small)
     terrain = GridTerrain(np.zeros((90, 90)), 0.01, (0.0, 0.0), small)
@@ -154,3 +160,55 @@ def test_gaps_are_found_on_a_gridded_map_along_the_way():
     assert back.start == pytest.approx(-0.5, abs=0.03) and back.end == pytest.approx(0.5, abs=0.03)
     assert grid.gaps_along(np.array([0.0, -2.0]), np.array([0.0, -1.0])) == []
     assert _sampled(FEATURES[0]).gaps_along(np.array([0.0, -1.4]), np.array([0.0, 0.9])) == []
+
+
+def test_finite_features_have_the_documented_heights():
+    box = FeatureTerrain(0.1, [Block("block", "y", 1.0, 2.0, 0.5, x=(-0.5, 0.5))], SMOOTHING)
+    pts = np.array([[0.0, 1.5], [0.6, 1.5], [0.0, 0.9], [-0.5, 1.0], [0.0, 2.1]])
+    assert np.allclose(box.height(pts), [0.6, 0.1, 0.1, 0.6, 0.1])
+    ramp = FeatureTerrain(0.0, [Slope("slope", "y", 0.0, 1.0, 0.7)], SMOOTHING)
+    assert np.allclose(ramp.height(np.array([[3.0, -0.5], [3.0, 0.5], [3.0, 2.0]])), [0, 0.35, 0.7])
+    pit = FeatureTerrain(0.0, [Gap("gap", "x", 0.0, 1.0, 2.0, y=(0.0, 1.0))], SMOOTHING)
+    assert np.allclose(pit.height(np.array([[0.5, 0.5], [0.5, 1.5], [1.5, 0.5]])), [-2, 0, 0])
+
+
+def test_a_slope_surface_has_the_slope_normal():
+    import casadi as ca
+
+    terrain = FeatureTerrain(0.0, [Slope("slope", "y", 0.0, 1.0, 0.7, x=(-1.0, 1.0))], SMOOTHING)
+    n, t1, t2 = terrain.normal_frame(ca.DM([[0.0], [0.5]]))
+    n = np.asarray(n).ravel()
+    assert np.allclose(n, np.array([0.0, -0.7, 1.0]) / np.sqrt(1.49), atol=1e-6)
+    assert abs(float(terrain.numeric("surface", np.array([[0.0, 0.5]]))[0]) - 0.35) < 1e-6
+
+
+@pytest.mark.parametrize("features", FEATURES)
+def test_symbolic_dilation_gives_the_numeric_envelope(features):
+    """The clearance passes the dilation as an expression of the motion: the envelope of a
+    CasADi dilation row equals the envelope at each number."""
+    import casadi as ca
+
+    terrain = FeatureTerrain(0.0, features, SMOOTHING)
+    rng = np.random.default_rng(3)
+    points = np.column_stack([rng.uniform(-1, 1, 50), rng.uniform(-1.2, 1.2, 50)])
+    d = rng.uniform(0.0, 0.6, 50)
+    xy, dil = ca.SX.sym("xy", 2, 50), ca.SX.sym("d", 1, 50)
+    f = ca.Function("e", [xy, dil], [terrain.envelope(xy, dil)])
+    symbolic = np.asarray(f(points.T, d[None, :])).ravel()
+    numeric = np.array([terrain.numeric("envelope", p[None], di)[0] for p, di in zip(points, d)])
+    assert np.allclose(symbolic, numeric, atol=1e-12)
+
+
+def test_grid_envelope_with_a_dilation_row_is_never_below_the_dilated_terrain():
+    import casadi as ca
+
+    terrain = _rough_grid()
+    x0, x1, y0, y1 = terrain.valid_extent()
+    rng = np.random.default_rng(4)
+    points = np.column_stack([rng.uniform(x0, x1, 300), rng.uniform(y0, y1, 300)])
+    d = rng.uniform(0.0, 0.8, 300)
+    xy, dil = ca.SX.sym("xy", 2, 300), ca.SX.sym("d", 1, 300)
+    values = np.asarray(ca.Function("e", [xy, dil], [terrain.envelope(xy, dil)])(
+        points.T, d[None, :])).ravel()
+    truth = np.array([_dilated_sharp(terrain, p[None], di, n=31)[0] for p, di in zip(points, d)])
+    assert np.all(values >= truth - 1e-9)

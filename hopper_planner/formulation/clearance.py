@@ -1,11 +1,25 @@
-"""(g) The foot above the terrain, eq. (5), at flight knots — and clearance between knots, the
-paper's warning in Case 1 ("the interpolated motion might intersect the obstacle").
+"""(g) The foot above the terrain, eq. (5) — at flight knots and between them, the paper's
+warning in Case 1 ("the interpolated motion might intersect the obstacle") — and the body.
 
-Between knots the foot and the CoM move linearly. At ``samples_per_interval`` = M evenly spaced
-points of each interval (knots included) the foot must clear the terrain envelope dilated by
-ρ_f, and the CoM must clear the envelope dilated by r + ρ_b by the body radius r (a sphere
-enclosing the cuboid), while each interval's horizontal travel is at most M ρ. Then no point
-between samples can be closer than the margin to the sharp terrain (docs/formulation.md).
+Between knots the foot and the CoM move linearly. On each interval, M = ``samples_per_interval``
+segments split the motion into M + 1 evenly spaced samples (both ends included); their
+horizontal spacing is L / M for an interval that travels L horizontally. Every point of the
+interval is within L / M of the two samples around it and no lower than the lower of them, so
+requiring at every sample
+
+    foot:  z >= E_{r_f + L/M}(xy) + foot_margin
+    body:  z - r_b >= E_{r_b + L/M}(xy) + body_margin   (r_b: sphere enclosing the cuboid)
+
+keeps the whole foot path (a disk of radius r_f = ``foot_radius``) and the whole body sphere
+(through a cylinder around it) above the sharp terrain, whatever the travel per interval: a
+fast swing only widens the envelope its samples must clear (the dilation is a function of the
+motion, no longer a cap on it). E_d is the terrain envelope, an upper bound of the sharp
+terrain's maximum over a disk of radius d (terrain/).
+
+Where the foot leaves or meets the ground (lift-off, touchdown) it is on the surface, not above
+the envelope: there the first (last) sample is dropped, and instead the ground around the
+foothold may rise at most ``landing_flatness`` above the surface within the dilation of that
+flight interval (so the segment to the next sample stays clear).
 """
 from __future__ import annotations
 
@@ -14,54 +28,65 @@ import casadi as ca
 from hopper_planner.formulation.context import NlpContext
 
 
-def _samples(a, b, fractions: list[float]) -> list:
-    return [a + s * (b - a) for s in fractions]
+def travel(a, b, smoothing: float):
+    """Horizontal distance between two points, smoothed at zero (a differentiable norm)."""
+    return ca.sqrt(ca.sumsqr(b[:2] - a[:2]) + smoothing * smoothing)
+
+
+def _envelope(nlp: NlpContext, xy, dilations: list, knots: list):
+    """The envelope at points (2, M) with per-point dilations; where the terrain's envelope
+    has a largest dilation (a gridded map), the dilations are kept below it."""
+    terrain = nlp.task.terrain
+    top = terrain.max_dilation()
+    if top is not None:
+        for d, k in zip(dilations, knots):
+            nlp.constraints.add("dilation_range", d, -ca.inf, top, k)
+    return terrain.envelope(xy, ca.horzcat(*dilations))
 
 
 def build(nlp: NlpContext) -> None:
     t, ph, C, k_ = nlp.task, nlp.phases, nlp.constraints, nlp.knots
     terrain, opt = t.terrain, t.formulation.clearance
     m = opt.samples_per_interval
-    rho_f, rho_b = opt.foot_dilation, opt.body_dilation
+    fractions = [j / m for j in range(m + 1)]
+    on_ground = ph.in_contact()
     radius = t.robot.body_radius
-    fractions = [j / m for j in range(1, m)]
-    spaced = not terrain.is_flat()  # on flat terrain every envelope equals the terrain
 
-    # foot: flight knots (eq. 5), then the samples inside every flight interval
-    foot_points = [k_.foot[k] for k in ph.flight_set]
-    foot_knots = list(ph.flight_set)
+    # the foot during every flight interval
+    points, dilations, knots = [], [], []
+    ends = []  # (foothold, dilation, knot) at lift-off and touchdown
     for k in ph.flight_intervals:
-        foot_points += _samples(k_.foot[k], k_.foot[k + 1], fractions)
-    foot_clear = _clearance(nlp, foot_points, 0.0, rho_f)
-    # body: a sphere of radius r about the CoM, at knots 1..N and inside every interval
-    body_points = list(k_.com[1:])
+        a, b = k_.foot[k], k_.foot[k + 1]
+        d = opt.foot_radius + travel(a, b, opt.travel_smoothing) / m
+        for s in fractions:
+            if (s == 0.0 and on_ground[k]) or (s == 1.0 and on_ground[k + 1]):
+                ends.append((a if s == 0.0 else b, d, k if s == 0.0 else k + 1))
+                continue
+            points.append(a + s * (b - a))
+            dilations.append(d)
+            knots.append(k)
+    if points:
+        foot = nlp.rows(points)
+        clear = foot[2, :] - _envelope(nlp, foot[:2, :], dilations, knots)
+        for j, k in enumerate(knots):
+            C.add("foot_clearance", clear[j], opt.foot_margin, ca.inf, k)
+    if ends:
+        feet = nlp.rows([p for p, _, _ in ends])
+        rise = (_envelope(nlp, feet[:2, :], [d for _, d, _ in ends], [k for _, _, k in ends])
+                - terrain.surface(feet[:2, :]))
+        for j, (_, _, k) in enumerate(ends):
+            C.add("landing_flatness", rise[j], -ca.inf, opt.landing_flatness, k)
+
+    # the body sphere during every interval
+    points, dilations, knots = [], [], []
     for k in range(ph.n_intervals):
-        body_points += _samples(k_.com[k], k_.com[k + 1], fractions)
-    body_clear = _clearance(nlp, body_points, radius, radius + rho_b)
-
-    per = len(fractions)
-    for j, k in enumerate(foot_knots):
-        C.add("foot_clearance", foot_clear[j], opt.foot_margin, ca.inf, k)
-    for i, k in enumerate(ph.flight_intervals):
-        start = len(foot_knots) + i * per
-        C.add("foot_clearance", foot_clear[start:start + per], opt.foot_margin, ca.inf, k)
-        if spaced:
-            a, b = k_.foot[k], k_.foot[k + 1]
-            C.add("foot_sample_spacing", ca.sumsqr(b[:2] - a[:2]), -ca.inf, (m * rho_f) ** 2, k)
-    n_knots = ph.n_knots - 1
-    for j in range(n_knots):
-        C.add("body_clearance", body_clear[j], opt.body_margin, ca.inf, j + 1)
-    for k in range(ph.n_intervals):
-        start = n_knots + k * per
-        C.add("body_clearance", body_clear[start:start + per], opt.body_margin, ca.inf, k)
-        if spaced:
-            a, b = k_.com[k], k_.com[k + 1]
-            C.add("body_sample_spacing", ca.sumsqr(b[:2] - a[:2]), -ca.inf, (m * rho_b) ** 2, k)
-
-
-def _clearance(nlp: NlpContext, points: list, radius: float, dilation: float):
-    """z - radius - E_dilation(xy) at every point, one batched terrain call; (1, M)."""
-    if not points:
-        return ca.SX(1, 0)
-    p = nlp.rows(points)
-    return p[2, :] - radius - nlp.task.terrain.envelope(p[:2, :], dilation)
+        a, b = k_.com[k], k_.com[k + 1]
+        d = radius + travel(a, b, opt.travel_smoothing) / m
+        for s in fractions:
+            points.append(a + s * (b - a))
+            dilations.append(d)
+            knots.append(k)
+    body = nlp.rows(points)
+    clear = body[2, :] - radius - _envelope(nlp, body[:2, :], dilations, knots)
+    for j, k in enumerate(knots):
+        C.add("body_clearance", clear[j], opt.body_margin, ca.inf, k)

@@ -6,8 +6,8 @@
   map delivers it, smoothed with cubic B-splines.
 """
 from hopper_planner.terrain.base import GapBand, Terrain
-from hopper_planner.terrain.features import Block, FeatureTerrain, Gap, Ridge, TerrainSpec
+from hopper_planner.terrain.features import Block, FeatureTerrain, Gap, Ridge, Slope, TerrainSpec
 from hopper_planner.terrain.grid import GridTerrain
 
 __all__ = ["Terrain", "GapBand", "FeatureTerrain", "GridTerrain", "Ridge", "Gap", "Block",
-           "TerrainSpec"]
+           "Slope", "TerrainSpec"]

@@ -13,15 +13,28 @@ from hopper_planner import backend as B
 
 @dataclass(frozen=True)
 class GapBand:
-    """A band where the foot must not land: direction·xy ∈ (start, end); direction (2,) unit."""
+    """A band where the foot must not land: direction·xy ∈ (start, end); direction (2,) unit.
+    ``limits``: ((axis, (low, high)), ...) — the band exists only where xy[axis] is in range."""
 
     direction: tuple[float, float]
     start: float
     end: float
+    limits: tuple = ()
 
     def coordinate(self, xy: np.ndarray) -> np.ndarray:
         """direction · xy for points (..., 2) -> (...)."""
         return np.asarray(xy, dtype=float) @ np.asarray(self.direction)
+
+    def crossed_by(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> bool:
+        """True when the straight way from start to goal crosses the band's middle line
+        inside its limits."""
+        start, goal = np.asarray(start_xy, float), np.asarray(goal_xy, float)
+        a, b = float(self.coordinate(start)), float(self.coordinate(goal))
+        middle = (self.start + self.end) / 2.0
+        if not min(a, b) < middle < max(a, b):
+            return False
+        point = start + (middle - a) / (b - a) * (goal - start)
+        return all(low <= point[axis] <= high for axis, (low, high) in self.limits)
 
 
 class Terrain(abc.ABC):
@@ -55,6 +68,10 @@ class Terrain(abc.ABC):
         """Where the smooth faces may be evaluated (the extent, less any spline margin)."""
         return self.extent()
 
+    def max_dilation(self) -> Optional[float]:
+        """The largest dilation the envelope is valid for (None: any)."""
+        return None
+
     def is_flat(self) -> bool:
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""
         return False
@@ -64,8 +81,8 @@ class Terrain(abc.ABC):
         return []
 
     def gaps_along(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[GapBand]:
-        """Gaps a walk from start (2,) to goal (2,) may have to cross; by default all gaps."""
-        return self.gaps()
+        """Gaps the straight walk from start (2,) to goal (2,) crosses."""
+        return [band for band in self.gaps() if band.crossed_by(start_xy, goal_xy)]
 
     def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
         """Unit normal n and tangents t1, t2 of the smooth surface at points xy (CasADi

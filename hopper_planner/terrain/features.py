@@ -1,13 +1,23 @@
-"""Analytic terrain: flat ground plus ridges, gaps and blocks, each extruded along one axis.
+"""Analytic terrain: flat ground plus ridges, gaps, blocks and slopes, each a cross-section along
+one axis, optionally limited in x and in y.
 
-Heights add: h(x, y) = ground_height + Σ feature profiles. A feature with ``axis: y`` varies
-along y (its cross-section is a function of y) and is extruded infinitely along x.
-- ridge: a triangular extrusion of height ``height`` and base width ``span`` about ``center``
-  (Case 1 of the paper: height half the nominal height, span 0.2 m);
-- gap: the ground drops by ``depth`` for start < s < end, with vertical walls (Case 2);
-- block: the ground rises by ``height`` for start <= s <= end, with vertical walls (a step).
-Vertical walls cannot be smooth; the smooth faces replace them by walls of slope ``wall_slope``
-placed so that the envelope stays above the sharp terrain (inside a gap, outside a block).
+Heights add: h(x, y) = ground_height + Σ features. A feature with ``axis: y`` varies along y
+(its cross-section is a function of s = y) and extends along x — everywhere, or only over
+``x: [a, b]`` (and ``y: [c, d]`` clips it along its own axis too), so a block limited in both
+axes is a box, a slope limited in x a ramp of finite width (TOWR's "chimney").
+- ridge: a triangle of height ``height`` and base ``span`` about ``center`` (Case 1);
+- gap: the ground drops by ``depth`` for start < s < end, vertical walls (Case 2);
+- block: the ground rises by ``height`` for start <= s <= end, vertical walls (a step);
+- slope: the ground rises linearly by ``height`` (negative: falls) from start to end and stays
+  there beyond end (a ramp onto a plateau; two slopes make a hill).
+
+Smooth faces (:mod:`.shapes`): each feature is magnitude x cross-section x limit factors.
+Vertical walls become walls of slope ``wall_slope`` — outside a rising feature, inside a
+sinking one. The envelope dilated by d is an upper bound of the sharp terrain's maximum over
+a disk of radius d, feature by feature (the maximum of a sum is at most the sum of maxima):
+a rising feature's shape is widened by d and smoothed from above; a sinking feature's is
+narrowed by d, smoothed from below and kept >= 0 (a gap may only get shallower). d may be a
+CasADi expression (the clearance dilation grows with the motion between knots).
 """
 from __future__ import annotations
 
@@ -18,85 +28,151 @@ import casadi as ca
 import numpy as np
 
 from hopper_planner.errors import TaskError
-from hopper_planner.schema import spec
+from hopper_planner.schema import Vector, spec
+from hopper_planner.terrain import shapes
 from hopper_planner.terrain.base import GapBand, Terrain
-from hopper_planner.terrain.profile import Mode, Profile
+from hopper_planner.terrain.shapes import Mode
 
 Axis = Literal["x", "y"]
 _AXIS_INDEX = {"x": 0, "y": 1}
 
 
+def _check_range(value: Optional[Vector], key: str) -> None:
+    if value is not None and not value[1] > value[0]:
+        raise TaskError(key, f"must be [low, high] with high > low, got {list(value)}")
+
+
 @dataclass(frozen=True)
-class Ridge:
+class _Limited:
+    """Optional extent limits shared by every feature."""
+
+    def check_limits(self, key: str) -> None:
+        _check_range(self.x, f"{key}.x")
+        _check_range(self.y, f"{key}.y")
+
+    def limits(self) -> list[tuple[int, tuple[float, float]]]:
+        return [(i, r) for i, r in ((0, self.x), (1, self.y)) if r is not None]
+
+
+@dataclass(frozen=True)
+class Ridge(_Limited):
     type: Literal["ridge"]
     axis: Axis
     center: float
     span: float = field(metadata=spec(gt=0.0))
     height: float = field(metadata=spec(gt=0.0))
+    x: Optional[Vector] = field(default=None, metadata=spec(length=2))
+    y: Optional[Vector] = field(default=None, metadata=spec(length=2))
+
+    def check(self, key: str) -> None:
+        self.check_limits(key)
+
+    magnitude = property(lambda self: self.height)
+    rises = True
 
     def sharp(self, s: np.ndarray) -> np.ndarray:
-        return self.height * np.maximum(0.0, 1.0 - np.abs(s - self.center) / (self.span / 2.0))
+        return np.maximum(0.0, 1.0 - np.abs(s - self.center) / (self.span / 2.0))
 
-    def profile(self, dilation: float, wall_slope: float) -> Optional[Profile]:
+    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
         half = self.span / 2.0
-        c, d = self.center, dilation
-        if d <= 0.0:
-            return Profile(np.array([c - half, c, c + half]), np.array([0.0, self.height, 0.0]))
-        return Profile(np.array([c - half - d, c - d, c + d, c + half + d]),
-                       np.array([0.0, self.height, self.height, 0.0]))
+        return shapes.trapezoid(s, self.center - d, self.center + d, half, half,
+                                self.height, tol, mode)
 
 
 @dataclass(frozen=True)
-class Gap:
+class Gap(_Limited):
     type: Literal["gap"]
     axis: Axis
     start: float
     end: float
     depth: float = field(metadata=spec(gt=0.0))
+    x: Optional[Vector] = field(default=None, metadata=spec(length=2))
+    y: Optional[Vector] = field(default=None, metadata=spec(length=2))
 
     def check(self, key: str) -> None:
         if not self.end > self.start:
             raise TaskError(f"{key}.end", f"must be greater than start ({self.start})")
+        self.check_limits(key)
+
+    magnitude = property(lambda self: self.depth)
+    rises = False
 
     def sharp(self, s: np.ndarray) -> np.ndarray:
-        return np.where((s > self.start) & (s < self.end), -self.depth, 0.0)
+        return ((s > self.start) & (s < self.end)).astype(float)
 
-    def profile(self, dilation: float, wall_slope: float) -> Optional[Profile]:
-        a, b = self.start + dilation, self.end - dilation  # dilation narrows a gap
-        if b - a <= 0.0:
-            return None
-        run = self.depth / wall_slope
-        if b - a > 2.0 * run:
-            return Profile(np.array([a, a + run, b - run, b]),
-                           np.array([0.0, -self.depth, -self.depth, 0.0]))
-        mid = (a + b) / 2.0
-        return Profile(np.array([a, mid, b]), np.array([0.0, -wall_slope * (b - a) / 2.0, 0.0]))
+    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
+        return _hole(s, self.start, self.end, d, self.depth / wall_slope, self.depth, tol, mode)
 
 
 @dataclass(frozen=True)
-class Block:
+class Block(_Limited):
     type: Literal["block"]
     axis: Axis
     start: float
     end: float
     height: float = field(metadata=spec(gt=0.0))
+    x: Optional[Vector] = field(default=None, metadata=spec(length=2))
+    y: Optional[Vector] = field(default=None, metadata=spec(length=2))
 
     def check(self, key: str) -> None:
         if not self.end > self.start:
             raise TaskError(f"{key}.end", f"must be greater than start ({self.start})")
+        self.check_limits(key)
+
+    magnitude = property(lambda self: self.height)
+    rises = True
 
     def sharp(self, s: np.ndarray) -> np.ndarray:
-        return np.where((s >= self.start) & (s <= self.end), self.height, 0.0)
+        return shapes.sharp_trapezoid(s, self.start, self.end)
 
-    def profile(self, dilation: float, wall_slope: float) -> Optional[Profile]:
-        a, b = self.start - dilation, self.end + dilation  # dilation widens a block
+    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
         run = self.height / wall_slope
-        return Profile(np.array([a - run, a, b, b + run]),
-                       np.array([0.0, self.height, self.height, 0.0]))
+        return shapes.trapezoid(s, self.start - d, self.end + d, run, run, self.height, tol, mode)
 
 
-Feature = Union[Ridge, Gap, Block]
-FEATURE_TYPES: dict[str, type] = {"ridge": Ridge, "gap": Gap, "block": Block}
+@dataclass(frozen=True)
+class Slope(_Limited):
+    type: Literal["slope"]
+    axis: Axis
+    start: float
+    end: float
+    height: float  # the rise from start to end; negative for a descent
+    x: Optional[Vector] = field(default=None, metadata=spec(length=2))
+    y: Optional[Vector] = field(default=None, metadata=spec(length=2))
+
+    def check(self, key: str) -> None:
+        if not self.end > self.start:
+            raise TaskError(f"{key}.end", f"must be greater than start ({self.start})")
+        if self.height == 0.0:
+            raise TaskError(f"{key}.height", "must not be zero (a flat slope is no feature)")
+        self.check_limits(key)
+
+    magnitude = property(lambda self: abs(self.height))
+    rises = property(lambda self: self.height > 0.0)
+
+    def sharp(self, s: np.ndarray) -> np.ndarray:
+        return np.clip((s - self.start) / (self.end - self.start), 0.0, 1.0)
+
+    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
+        # the maximum over ±d of a rising ramp is the ramp shifted back by d; of a falling
+        # ramp (a sinking feature) the minimum of the ramp, shifted forward by d
+        start = self.start - d if self.rises else self.start + d
+        return shapes.ramp(s, start, self.end - self.start, self.magnitude, tol, mode)
+
+
+def _hole(s: Any, low: float, high: float, d: Any, run: float, scale: float, tol: float,
+          mode: Mode) -> Any:
+    """The fraction of the depth of a hole over (low, high) with walls of horizontal run
+    `run` inside it, narrowed by d; its central version keeps the walls from crossing."""
+    if mode == "central":
+        run = min(run, (high - low) / 2.0)
+        return shapes.trapezoid(s, low + run, high - run, run, run, scale, tol, mode)
+    shape = shapes.trapezoid(s, low + d + run, high - d - run, run, run, scale, tol, mode)
+    return shapes.clamp_low(shape, scale, tol, mode)
+
+
+Feature = Union[Ridge, Gap, Block, Slope]
+FEATURE_TYPES: dict[str, type] = {"ridge": Ridge, "gap": Gap, "block": Block, "slope": Slope}
 
 
 @dataclass(frozen=True)
@@ -105,6 +181,7 @@ class TerrainSpec:
 
     ground_height: float
     features: list[dict] = field(default_factory=list)
+    height_map: Optional[dict] = None  # a gridded map instead (terrain/grid_file.py)
 
 
 @dataclass(frozen=True)
@@ -113,6 +190,11 @@ class SmoothingOptions:
 
     height_tolerance: float = field(metadata=spec(gt=0.0))
     wall_slope: float = field(metadata=spec(gt=0.0))
+
+
+def _coordinate(xy: Any, axis: int) -> Any:
+    """The `axis` coordinate of points: numpy (..., 2) -> (...), CasADi (2, M) -> (1, M)."""
+    return xy[..., axis] if isinstance(xy, np.ndarray) else xy[axis, :]
 
 
 class FeatureTerrain(Terrain):
@@ -124,42 +206,58 @@ class FeatureTerrain(Terrain):
         self.features = list(features)
         self.smoothing = smoothing
 
-    def _sum(self, xy: Any, dilation: float, mode: Mode) -> Any:
+    def _factor(self, f: Feature, xy: Any, d: Any, mode: Mode) -> Any:
+        """The product of the feature's extent limits (1 when unlimited)."""
+        total: Any = 1.0
+        tol, run = self.smoothing.height_tolerance, f.magnitude / self.smoothing.wall_slope
+        for axis, (low, high) in f.limits():
+            c = _coordinate(xy, axis)
+            if f.rises:  # the extent widens with the dilation
+                factor = shapes.trapezoid(c, low - d, high + d, run, run, f.magnitude, tol,
+                                          "central" if mode == "central" else mode)
+            else:        # a sinking feature's extent narrows
+                factor = _hole(c, low, high, d, run, f.magnitude, tol, mode)
+            total = total * factor
+        return total
+
+    def _sum(self, xy: Any, d: Any, envelope: bool) -> Any:
         if isinstance(xy, np.ndarray):
             total: Any = np.full(xy.shape[:-1], self.ground_height)
         else:  # one row of M values for a (2, M) matrix of points
             total = ca.DM.ones(1, xy.shape[1]) * self.ground_height
-        for feature in self.features:
-            profile = feature.profile(dilation, self.smoothing.wall_slope)
-            if profile is None:
-                continue
-            i = _AXIS_INDEX[feature.axis]
-            s = xy[..., i] if isinstance(xy, np.ndarray) else xy[i, :]  # numpy (..., 2) | SX (2, M)
-            total = total + profile.smooth(s, self.smoothing.height_tolerance, mode)
+        tol, wall = self.smoothing.height_tolerance, self.smoothing.wall_slope
+        for f in self.features:
+            mode: Mode = "central" if not envelope else ("upper" if f.rises else "lower")
+            s = _coordinate(xy, _AXIS_INDEX[f.axis])
+            value = f.shape(s, d, mode, tol, wall) * self._factor(f, xy, d, mode)
+            total = total + (value * f.magnitude if f.rises else -value * f.magnitude)
         return total
 
     def height(self, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)
         total = np.full(xy.shape[:-1], self.ground_height)
-        for feature in self.features:
-            total = total + feature.sharp(xy[..., _AXIS_INDEX[feature.axis]])
+        for f in self.features:
+            value = f.sharp(xy[..., _AXIS_INDEX[f.axis]])
+            for axis, (low, high) in f.limits():
+                value = value * shapes.sharp_trapezoid(xy[..., axis], low, high)
+            total = total + (value * f.magnitude if f.rises else -value * f.magnitude)
         return total
 
     def surface(self, xy: Any) -> Any:
-        return self._sum(xy, 0.0, "central")
+        return self._sum(xy, 0.0, envelope=False)
 
-    def envelope(self, xy: Any, dilation: float) -> Any:
-        return self._sum(xy, dilation, "upper")
+    def envelope(self, xy: Any, dilation: Any) -> Any:
+        return self._sum(xy, dilation, envelope=True)
 
     def is_flat(self) -> bool:
         return not self.features
 
     def gaps(self) -> list[GapBand]:
         out = []
-        for feature in self.features:
-            if isinstance(feature, Gap):
-                direction = (1.0, 0.0) if feature.axis == "x" else (0.0, 1.0)
-                out.append(GapBand(direction, feature.start, feature.end))
+        for f in self.features:
+            if isinstance(f, Gap):
+                direction = (1.0, 0.0) if f.axis == "x" else (0.0, 1.0)
+                out.append(GapBand(direction, f.start, f.end, tuple(f.limits())))
         return out
 
 

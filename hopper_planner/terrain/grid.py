@@ -7,10 +7,19 @@ y = origin[1] + iy * resolution (square cells; rows along y). NaN marks unknown 
   known one), constant beyond the edges;
 - surface: the cubic B-spline whose coefficients are the cell heights (a smoothing spline
   without ringing: each value is a convex combination of nearby heights, exact on flat ground);
-- envelope(d): the same kind of spline with coefficients max-filtered over a disk of radius
-  d + 2√2 resolution + 2 cells, which cannot dip below the sharp terrain dilated by d.
+- envelope(d): a tensor B-spline over (x, y, d) — cubic in x and y, quadratic in the dilation
+  d — whose coefficients are max-filtered heights, so that it cannot dip below the sharp
+  terrain dilated by d, for any d up to ``max_dilation`` (d may be a CasADi expression: the
+  clearance dilation grows with the motion between knots). Why it cannot: a spline value at p
+  mixes coefficients of nodes within 2 cells of p (per axis), a bilinear value mixes cells
+  within one cell, so a coefficient that is the maximum over a square of half-width
+  d + 2.5 coarse cells + one input cell around its node bounds every height the dilated
+  terrain can take near p; along d, coefficient l is used only for d below knot l + 3 and is
+  filtered with that dilation.
 Large maps are cropped to a region of interest and block-reduced (mean for the surface, max for
-the envelope) to at most ``max_cells`` spline coefficients, bounding memory and build time.
+the envelope) to at most ``max_cells`` spline coefficients, bounding memory and build time; a
+reduced cell sits at the centre of its block (no half-cell shift). A map of one height is
+flat: its faces are that constant, with no spline at all.
 """
 from __future__ import annotations
 
@@ -25,7 +34,8 @@ from hopper_planner.errors import TerrainError
 from hopper_planner.schema import spec
 from hopper_planner.terrain.base import GapBand, Terrain
 
-_SPLINE_REACH = 2  # cells: a cubic B-spline value mixes coefficients up to 2 cells away
+_SPLINE_REACH = 2.5  # coarse cells, per axis: a cubic B-spline mixes nodes within 2 cells,
+                     # and a block-reduced cell covers half a cell around its centre
 
 
 @dataclass(frozen=True)
@@ -37,6 +47,8 @@ class GridOptions:
     max_input_cells: int = field(metadata=spec(gt=0))
     gap_depth: float = field(metadata=spec(gt=0.0))
     gap_width_max: float = field(metadata=spec(gt=0.0))
+    max_dilation: float = field(metadata=spec(gt=0.0))
+    dilation_levels: int = field(metadata=spec(ge=2))
 
 
 def _fill_unknown(heights: np.ndarray) -> np.ndarray:
@@ -46,12 +58,6 @@ def _fill_unknown(heights: np.ndarray) -> np.ndarray:
         return heights
     index = ndimage.distance_transform_edt(unknown, return_distances=False, return_indices=True)
     return heights[tuple(index)]
-
-
-def _disk(radius_cells: float) -> np.ndarray:
-    r = int(np.ceil(radius_cells))
-    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
-    return (xx ** 2 + yy ** 2) <= radius_cells ** 2 + 1e-9
 
 
 def _block_reduce(heights: np.ndarray, factor: int, how: str) -> np.ndarray:
@@ -99,29 +105,128 @@ class GridTerrain(Terrain):
         self.origin = (float(origin[0]), float(origin[1]))
         self.options = options
         self.unknown_fraction = float(unknown_fraction)
-        self._splines: dict[Any, ca.Function] = {}
+        self._functions: dict[str, ca.Function] = {}
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.filled.shape  # type: ignore[return-value]
 
+    # -- geometry -------------------------------------------------------------------------------
     def extent(self) -> tuple[float, float, float, float]:
         rows, cols = self.shape
         x0, y0 = self.origin
         return (x0, x0 + (cols - 1) * self.resolution, y0, y0 + (rows - 1) * self.resolution)
 
-    def valid_extent(self) -> tuple[float, float, float, float]:
-        """Where the splines are valid: the extent shrunk by the spline's reach."""
-        x0, x1, y0, y1 = self.extent()
-        m = (_SPLINE_REACH + 1) * self.resolution * self._factor()
-        return (x0 + m, x1 - m, y0 + m, y1 - m)
-
     def _factor(self) -> int:
         return max(1, int(np.ceil(np.sqrt(self.filled.size / self.options.max_cells))))
+
+    @property
+    def coarse_resolution(self) -> float:
+        return self.resolution * self._factor()
+
+    def _coarse_origin(self) -> tuple[float, float]:
+        """Centre of the first reduced block."""
+        shift = (self._factor() - 1) / 2.0 * self.resolution
+        return (self.origin[0] + shift, self.origin[1] + shift)
+
+    def _knots(self, n: int, first: float) -> list[float]:
+        """Uniform cubic knots for n coefficients whose basis functions centre on the nodes
+        first + i r: the spline is defined on [first + r, first + (n - 2) r]."""
+        r = self.coarse_resolution
+        return list(first + (np.arange(n + 4) - 2.0) * r)
+
+    def valid_extent(self) -> tuple[float, float, float, float]:
+        """Where the splines are defined (inside their knot range) and the map is real."""
+        rows, cols = self._reduced("mean").shape
+        x0, y0 = self._coarse_origin()
+        r = self.coarse_resolution
+        ex = self.extent()
+        return (max(ex[0], x0 + r), min(ex[1], x0 + (cols - 2) * r),
+                max(ex[2], y0 + r), min(ex[3], y0 + (rows - 2) * r))
+
+    def max_dilation(self) -> Optional[float]:
+        return self.options.max_dilation
 
     def is_flat(self) -> bool:
         return bool(np.ptp(self.filled) == 0.0)
 
+    # -- the faces ------------------------------------------------------------------------------
+    def height(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy, dtype=float)
+        rows, cols = self.shape
+        fx = np.clip((xy[..., 0] - self.origin[0]) / self.resolution, 0.0, cols - 1.0)
+        fy = np.clip((xy[..., 1] - self.origin[1]) / self.resolution, 0.0, rows - 1.0)
+        return ndimage.map_coordinates(self.filled, [fy.ravel(), fx.ravel()], order=1,
+                                       mode="nearest").reshape(fx.shape)
+
+    def _reduced(self, how: str) -> np.ndarray:
+        return _block_reduce(self.filled, self._factor(), how)
+
+    def dilation_knots(self) -> list[float]:
+        """Knots of the quadratic spline along the dilation: uniform (one coarse cell)
+        near zero, then growing geometrically to max_dilation; clamped at both ends."""
+        levels = self.options.dilation_levels
+        top = self.options.max_dilation
+        step = self.coarse_resolution
+        inner = list(step * np.arange(1, levels + 1))
+        while inner[-1] < top:
+            inner.append(min(top, inner[-1] * 1.25))
+        inner = [k for k in inner if k < top]
+        return [0.0, 0.0, 0.0] + inner + [top, top, top]
+
+    def envelope_coefficients(self) -> np.ndarray:
+        """(rows, cols, levels) envelope coefficients, by construction (module docstring)."""
+        coarse = self._reduced("max")
+        knots = self.dilation_knots()
+        reach = _SPLINE_REACH + self.resolution / self.coarse_resolution
+        out = []
+        for level in range(len(knots) - 3):
+            radius = knots[level + 3] / self.coarse_resolution + reach
+            half = int(np.ceil(radius - 1e-9))
+            out.append(ndimage.maximum_filter(coarse, size=2 * half + 1, mode="nearest"))
+        return np.stack(out, axis=-1)
+
+    def _spline(self, kind: str) -> ca.Function:
+        """The cached surface (2 -> 1) or envelope ((x, y, d) 3 -> 1) spline function."""
+        if kind in self._functions:
+            return self._functions[kind]
+        x0, y0 = self._coarse_origin()
+        if kind == "surface":
+            coeffs = self._reduced("mean")
+            rows, cols = coeffs.shape
+            knots, degree = [self._knots(cols, x0), self._knots(rows, y0)], [3, 3]
+            flat = coeffs.T.ravel(order="F")  # x fastest
+            point = ca.MX.sym("xy", 2)
+        else:
+            coeffs = self.envelope_coefficients()
+            rows, cols, _ = coeffs.shape
+            knots = [self._knots(cols, x0), self._knots(rows, y0), self.dilation_knots()]
+            degree = [3, 3, 2]
+            flat = np.transpose(coeffs, (1, 0, 2)).ravel(order="F")  # x, then y, then d
+            point = ca.MX.sym("xyd", 3)
+        value = ca.bspline(point, ca.DM(flat), knots, degree, 1, {})
+        # never_inline: SX graphs call the B-spline as one node (with its own derivatives)
+        fun = ca.Function(f"grid_{kind}", [point], [value], {"never_inline": True})
+        self._functions[kind] = fun
+        return fun
+
+    def surface(self, xy: Any) -> Any:
+        if self.is_flat():
+            return _constant(xy, float(self.filled.flat[0]))
+        return _call(self._spline("surface"), xy)
+
+    def envelope(self, xy: Any, dilation: Any) -> Any:
+        if self.is_flat():
+            return _constant(xy, float(self.filled.flat[0]))
+        if isinstance(xy, np.ndarray):
+            flat = xy.reshape(-1, 2)
+            d = np.broadcast_to(np.asarray(dilation, float).reshape(-1), (flat.shape[0],))
+            points = np.column_stack([flat, d])
+            return _call(self._spline("envelope"), points, 3).reshape(xy.shape[:-1])
+        d = dilation if isinstance(dilation, (ca.SX, ca.MX)) else ca.DM.ones(1, xy.shape[1]) * dilation
+        return _call(self._spline("envelope"), ca.vertcat(xy, d), 3)
+
+    # -- gaps -------------------------------------------------------------------------------------
     def gaps_along(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[GapBand]:
         """Gaps on the straight line from start to goal: runs of the terrain lying more than
         ``gap_depth`` below the high ground on *both* sides within ``gap_width_max``."""
@@ -156,50 +261,17 @@ class GridTerrain(Terrain):
             i = j + 1
         return bands
 
-    def height(self, xy: np.ndarray) -> np.ndarray:
-        xy = np.asarray(xy, dtype=float)
-        rows, cols = self.shape
-        fx = np.clip((xy[..., 0] - self.origin[0]) / self.resolution, 0.0, cols - 1.0)
-        fy = np.clip((xy[..., 1] - self.origin[1]) / self.resolution, 0.0, rows - 1.0)
-        return ndimage.map_coordinates(self.filled, [fy.ravel(), fx.ravel()], order=1,
-                                       mode="nearest").reshape(fx.shape)
 
-    def _spline(self, dilation: Optional[float]) -> ca.Function:
-        """Cached B-spline of the surface (dilation None) or of an envelope."""
-        if dilation in self._splines:
-            return self._splines[dilation]
-        factor = self._factor()
-        if dilation is None:
-            coeffs = _block_reduce(self.filled, factor, "mean")
-        else:
-            coarse = _block_reduce(self.filled, factor, "max")
-            res = self.resolution * factor
-            radius = dilation / res + 2.0 * np.sqrt(2.0) + _SPLINE_REACH
-            coeffs = ndimage.maximum_filter(coarse, footprint=_disk(radius), mode="nearest")
-        res = self.resolution * factor
-        rows, cols = coeffs.shape
-        xs = self.origin[0] + np.arange(cols) * res
-        ys = self.origin[1] + np.arange(rows) * res
-        # Values of the coefficient spline at the nodes, so that the interpolating spline is
-        # that same smoothing spline (CasADi's interpolant is callable from SX graphs).
-        w = np.array([1.0, 4.0, 1.0]) / 6.0
-        values = ndimage.convolve1d(ndimage.convolve1d(coeffs, w, axis=0, mode="nearest"),
-                                    w, axis=1, mode="nearest")
-        fun = ca.interpolant(f"grid_{'surface' if dilation is None else 'envelope'}", "bspline",
-                             [xs, ys], values.T.ravel(order="F"))
-        self._splines[dilation] = fun
-        return fun
 
-    def surface(self, xy: Any) -> Any:
-        return self._call(self._spline(None), xy)
+def _constant(xy: Any, value: float) -> Any:
+    if isinstance(xy, np.ndarray):
+        return np.full(xy.shape[:-1], value)
+    return ca.DM.ones(1, xy.shape[1]) * value
 
-    def envelope(self, xy: Any, dilation: float) -> Any:
-        return self._call(self._spline(float(dilation)), xy)
 
-    @staticmethod
-    def _call(fun: ca.Function, xy: Any) -> Any:
-        """One mapped spline call for all points: numpy (..., 2) or CasADi (2, M)."""
-        if isinstance(xy, np.ndarray):
-            flat = xy.reshape(-1, 2)
-            return np.asarray(fun.map(flat.shape[0])(flat.T)).reshape(xy.shape[:-1])
-        return fun.map(xy.shape[1])(xy)
+def _call(fun: ca.Function, points: Any, width: int = 2) -> Any:
+    """One mapped spline call for all points: numpy (M, width) or CasADi (width, M)."""
+    if isinstance(points, np.ndarray):
+        flat = points.reshape(-1, width)
+        return np.asarray(fun.map(flat.shape[0])(flat.T)).reshape(points.shape[:-1])
+    return fun.map(points.shape[1])(points)

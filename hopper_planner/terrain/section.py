@@ -1,9 +1,10 @@
 """The terrain along the straight way from start to goal: where the foot may land, and how much
 higher each landable stretch lies than the one before it.
 
-A point is *landable* when the contact constraints could hold there: the terrain's
-ρ-neighbourhood rises at most ``landing_flatness`` above the surface (the formulation's
-landing condition) and it lies outside every gap band, ``gap_edge_margin`` from its edges.
+A point is *landable* when the contact constraints could hold there: the ground within the
+foot's radius rises at most ``landing_flatness`` above the surface (the formulation's landing
+condition with its smallest dilation: a necessary condition) and it lies outside every gap
+band, ``gap_edge_margin`` from its edges.
 Used by the prechecks (the largest climb one flight must make) and by the initial guess
 (footholds snapped to landable ground).
 """
@@ -73,7 +74,7 @@ def section(task: "Task", resolution: float) -> Section:
     terrain = task.terrain
     clearance = task.formulation.clearance
     height = terrain.height(xy)
-    flat = (terrain.numeric("envelope", xy, clearance.foot_dilation)
+    flat = (terrain.numeric("envelope", xy, clearance.foot_radius)
             - terrain.numeric("surface", xy)) <= clearance.landing_flatness
     outside_gaps = np.ones(s.size, bool)
     for band in terrain.gaps_along(start, goal):

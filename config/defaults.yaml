@@ -70,13 +70,15 @@ formulation:
   terrain_smoothing:
     height_tolerance: 0.005              # smoothing of each kink of an analytic profile, as a height error
     wall_slope: 20.0                     # slope that replaces vertical walls of gaps and blocks
+  gap_detection:                         # gaps on the start-goal line (analytic and gridded terrain):
+    depth: 0.3                           # a run of terrain this far below the ground on both sides ...
+    width_max: 1.5                       # ... within this distance is a gap: a flight must cross it
+    step: 0.01                           # m between samples along the way (grids: half a cell)
   height_map:
     max_cells: 22500                     # spline coefficients after cropping and block reduction
     max_input_cells: 1000000             # larger maps are refused outright (memory and time bound)
     max_unknown_fraction: 0.5            # share of NaN cells tolerated
     map_margin: 0.3                      # positions stay this far inside a gridded map
-    gap_depth: 0.3                       # a run of terrain this far below the ground on both sides ...
-    gap_width_max: 1.5                   # ... within this distance, on the start-goal line, is a gap
     max_dilation: 1.0                    # m: the envelope spline covers dilations up to this
     dilation_levels: 8                   # uniform dilation knots (one coarse cell apart), then x1.25
 

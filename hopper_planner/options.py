@@ -8,6 +8,7 @@ from typing import Literal
 
 from hopper_planner.errors import TaskError
 from hopper_planner.schema import spec
+from hopper_planner.terrain.base import GapDetection
 from hopper_planner.terrain.features import SmoothingOptions
 from hopper_planner.terrain.grid import GridOptions
 
@@ -60,6 +61,7 @@ class FormulationOptions:
     clearance: ClearanceOptions
     terrain_smoothing: SmoothingOptions
     height_map: HeightMapOptions
+    gap_detection: GapDetection
 
 
 @dataclass(frozen=True)

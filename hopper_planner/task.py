@@ -235,7 +235,8 @@ def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = N
         merged["terrain"] = {"ground_height": 0.0, "features": []}
     parsed: TaskFile = parse(TaskFile, merged)
     if terrain is None:
-        terrain = feature_terrain(parsed.terrain, parsed.formulation.terrain_smoothing, "terrain")
+        terrain = feature_terrain(parsed.terrain, parsed.formulation.terrain_smoothing,
+                                  parsed.formulation.gap_detection, "terrain")
     fields = {f.name: getattr(parsed, f.name) for f in dataclasses.fields(TaskFile)}
     fields["terrain"] = terrain
     task = Task(**fields)

@@ -143,11 +143,29 @@ def test_normal_frame_of_a_slope():
     assert np.allclose([np.linalg.norm(t1), np.linalg.norm(t2)], 1.0)
 
 
+GAPS = load_task("obstacle").formulation.gap_detection
+
+
 def _sampled(features, res=0.02):
     terrain = FeatureTerrain(0.0, features, SMOOTHING)
     xs, ys = np.arange(-0.6, 0.6 + 1e-9, res), np.arange(-2.2, 1.7 + 1e-9, res)
     gx, gy = np.meshgrid(xs, ys)
-    return GridTerrain(terrain.height(np.stack([gx, gy], -1)), res, (xs[0], ys[0]), GRID)
+    return GridTerrain(terrain.height(np.stack([gx, gy], -1)), res, (xs[0], ys[0]), GRID, GAPS)
+
+
+def test_stepping_stones_split_a_pit_into_gaps_and_a_wide_valley_is_none():
+    stones = [Gap("gap", "y", 0.5, 2.9, 1.0, x=(-0.6, 0.6))] + [
+        Block("block", "y", a, a + 0.3, 1.0, x=(-0.15, 0.15)) for a in (0.95, 1.55, 2.15)]
+    terrain = FeatureTerrain(0.0, stones, SMOOTHING, GAPS)
+    bands = terrain.gaps_along(np.array([0.0, 0.0]), np.array([0.0, 3.6]))
+    expected = [(0.5, 0.95), (1.25, 1.55), (1.85, 2.15), (2.45, 2.9)]
+    assert len(bands) == 4
+    for band, (a, b) in zip(bands, expected):  # edges within one sampling step, outside the gap
+        assert a - 0.011 <= band.start <= a + 1e-9 and b - 1e-9 <= band.end <= b + 0.011
+    beside = terrain.gaps_along(np.array([1.0, 0.0]), np.array([1.0, 3.6]))  # past the pit
+    assert beside == []
+    valley = FeatureTerrain(0.0, [Gap("gap", "y", 0.5, 2.5, 1.0)], SMOOTHING, GAPS)
+    assert valley.gaps_along(np.array([0.0, 0.0]), np.array([0.0, 3.0])) == []
 
 
 def test_gaps_are_found_on_a_gridded_map_along_the_way():

@@ -18,6 +18,7 @@ from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.conversions import HeightGrid
 from hopper_planner.schema import merge
 from hopper_planner.terrain import GridTerrain, Terrain
+from hopper_planner.terrain.base import GapDetection
 from hopper_planner.terrain.grid import GridOptions, check_heights
 
 DESCRIPTIONS = {
@@ -215,12 +216,13 @@ class TerrainCache:
         self.size = size
         self._items: "OrderedDict[tuple, Terrain]" = OrderedDict()
 
-    def get(self, version: int, grid: HeightGrid, options: GridOptions) -> Terrain:
+    def get(self, version: int, grid: HeightGrid, options: GridOptions,
+            gap_detection: Optional[GapDetection] = None) -> Terrain:
         key = (version, grid.origin, grid.heights.shape)
         if key in self._items:
             self._items.move_to_end(key)
             return self._items[key]
-        terrain = GridTerrain(grid.heights, grid.resolution, grid.origin, options)
+        terrain = GridTerrain(grid.heights, grid.resolution, grid.origin, options, gap_detection)
         self._items[key] = terrain
         while len(self._items) > self.size:
             self._items.popitem(last=False)

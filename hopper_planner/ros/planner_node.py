@@ -171,7 +171,8 @@ class PlannerNode(common.SettingsNode):
             window = common.crop_grid(inputs.grid, np.stack([start_xy, inputs.goal[:2]]),
                                       s["height_map.crop_margin"], s["height_map.crop_quantum"])
             terrain = self._terrains.get(inputs.grid_version, window,
-                                         s.trial.formulation.height_map)
+                                         s.trial.formulation.height_map,
+                                         s.trial.formulation.gap_detection)
         goal = inputs.goal.copy()
         if goal[2] == 0.0:  # "stand there": nominal height above the terrain
             goal[2] = float(terrain.height(goal[None, :2])[0]) + s.trial.robot.nominal_height

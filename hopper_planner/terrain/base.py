@@ -2,13 +2,25 @@
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Optional
 
 import casadi as ca
 import numpy as np
 
 from hopper_planner import backend as B
+from hopper_planner.schema import spec
+
+
+@dataclass(frozen=True)
+class GapDetection:
+    """Where a walk meets a gap (``formulation.gap_detection``): a run of the way lying more
+    than ``depth`` below the ground on *both* sides within ``width_max``, sampled every
+    ``step`` metres (grids: every half cell)."""
+
+    depth: float = field(metadata=spec(gt=0.0))
+    width_max: float = field(metadata=spec(gt=0.0))
+    step: float = field(metadata=spec(gt=0.0))
 
 
 @dataclass(frozen=True)
@@ -76,13 +88,59 @@ class Terrain(abc.ABC):
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""
         return False
 
-    def gaps(self) -> list[GapBand]:
-        """Bands the foot must not land in (gaps of an analytic terrain)."""
-        return []
+    gap_detection: Optional[GapDetection] = None  # set by the concrete terrains
+
+    def gap_step(self) -> float:
+        """Sampling step of the gap detection along the way (m)."""
+        return self.gap_detection.step if self.gap_detection else 0.01
 
     def gaps_along(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[GapBand]:
-        """Gaps the straight walk from start (2,) to goal (2,) crosses."""
-        return [band for band in self.gaps() if band.crossed_by(start_xy, goal_xy)]
+        """Gaps on the straight way from start (2,) to goal (2,): runs of the sharp terrain
+        lying more than ``gap_detection.depth`` below the high ground on *both* sides within
+        ``gap_detection.width_max`` (stepping stones split a pit into several gaps; a valley
+        wider than width_max is ground to land in). Bands run along the way."""
+        if self.gap_detection is None:
+            return []
+        start, goal = np.asarray(start_xy, float), np.asarray(goal_xy, float)
+        length = float(np.linalg.norm(goal - start))
+        step = self.gap_step()
+        if not np.isfinite(length) or length < step:
+            return []
+        u = (goal - start) / length
+        window = int(np.ceil(self.gap_detection.width_max / step))
+        count = min(int((length + (2 * window + 1) * step) / step) + 1, 200_000)
+        s = -window * step + step * np.arange(count)
+        h = self.height(start[None, :] + s[:, None] * u[None, :])
+        padded = np.pad(h, window, mode="edge")
+        views = np.lib.stride_tricks.sliding_window_view(padded, window + 1)
+        behind = views[:h.size].max(axis=1)            # max over [i - window, i]
+        ahead = views[window:window + h.size].max(axis=1)  # max over [i, i + window]
+        deep = h < np.minimum(behind, ahead) - self.gap_detection.depth
+        bands, i = [], 0
+        offset = float(u @ start)
+        while i < deep.size:
+            if not deep[i]:
+                i += 1
+                continue
+            j = i
+            while j + 1 < deep.size and deep[j + 1]:
+                j += 1
+            # the whole low stretch at that depth: a valley wider than width_max is not a gap
+            # (its middle is "deep" within width_max of both rims; its full width is not)
+            low = min(behind[i], ahead[j]) - self.gap_detection.depth
+            a, b = i, j
+            while a > 0 and h[a - 1] < low:
+                a -= 1
+            while b + 1 < h.size and h[b + 1] < low:
+                b += 1
+            wide = s[b] - s[a] + 2 * step > self.gap_detection.width_max
+            # the edges lie between the last high and the first deep sample; the samples
+            # beyond start and goal only tell the ground there, a gap must be between them
+            if not wide and 0.0 < (s[i] + s[j]) / 2.0 < length:
+                bands.append(GapBand((float(u[0]), float(u[1])), offset + s[i] - step,
+                                     offset + s[j] + step))
+            i = j + 1
+        return bands
 
     def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
         """Unit normal n and tangents t1, t2 of the smooth surface at points xy (CasADi

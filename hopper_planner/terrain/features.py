@@ -30,7 +30,7 @@ import numpy as np
 from hopper_planner.errors import TaskError
 from hopper_planner.schema import Vector, spec
 from hopper_planner.terrain import shapes
-from hopper_planner.terrain.base import GapBand, Terrain
+from hopper_planner.terrain.base import GapDetection, Terrain
 from hopper_planner.terrain.shapes import Mode
 
 Axis = Literal["x", "y"]
@@ -201,7 +201,8 @@ class FeatureTerrain(Terrain):
     """Flat ground at ``ground_height`` plus analytic features."""
 
     def __init__(self, ground_height: float, features: list[Feature],
-                 smoothing: SmoothingOptions):
+                 smoothing: SmoothingOptions, gap_detection: Optional[GapDetection] = None):
+        self.gap_detection = gap_detection
         self.ground_height = float(ground_height)
         self.features = list(features)
         self.smoothing = smoothing
@@ -252,14 +253,6 @@ class FeatureTerrain(Terrain):
     def is_flat(self) -> bool:
         return not self.features
 
-    def gaps(self) -> list[GapBand]:
-        out = []
-        for f in self.features:
-            if isinstance(f, Gap):
-                direction = (1.0, 0.0) if f.axis == "x" else (0.0, 1.0)
-                out.append(GapBand(direction, f.start, f.end, tuple(f.limits())))
-        return out
-
 
 def feature_from_dict(data: Any, key: str) -> Feature:
     """Parse one entry of ``terrain.features`` (dispatching on its ``type``)."""
@@ -273,7 +266,8 @@ def feature_from_dict(data: Any, key: str) -> Feature:
     return parse(FEATURE_TYPES[kind], data, key)
 
 
-def feature_terrain(spec_: TerrainSpec, smoothing: SmoothingOptions, key: str) -> FeatureTerrain:
+def feature_terrain(spec_: TerrainSpec, smoothing: SmoothingOptions,
+                    gap_detection: Optional[GapDetection], key: str) -> FeatureTerrain:
     """Build the analytic terrain of a task's ``terrain`` section."""
     features = [feature_from_dict(f, f"{key}.features[{i}]") for i, f in enumerate(spec_.features)]
-    return FeatureTerrain(spec_.ground_height, features, smoothing)
+    return FeatureTerrain(spec_.ground_height, features, smoothing, gap_detection)

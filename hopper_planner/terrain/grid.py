@@ -32,7 +32,7 @@ from scipy import ndimage
 
 from hopper_planner.errors import TerrainError
 from hopper_planner.schema import spec
-from hopper_planner.terrain.base import GapBand, Terrain
+from hopper_planner.terrain.base import GapDetection, Terrain
 
 _SPLINE_REACH = 2.5  # coarse cells, per axis: a cubic B-spline mixes nodes within 2 cells,
                      # and a block-reduced cell covers half a cell around its centre
@@ -40,13 +40,11 @@ _SPLINE_REACH = 2.5  # coarse cells, per axis: a cubic B-spline mixes nodes with
 
 @dataclass(frozen=True)
 class GridOptions:
-    """Limits for gridded maps and their gap detection (``formulation.height_map``)."""
+    """Limits and envelope resolution of gridded maps (``formulation.height_map``)."""
 
     max_cells: int = field(metadata=spec(gt=0))
     max_unknown_fraction: float = field(metadata=spec(ge=0.0, le=1.0))
     max_input_cells: int = field(metadata=spec(gt=0))
-    gap_depth: float = field(metadata=spec(gt=0.0))
-    gap_width_max: float = field(metadata=spec(gt=0.0))
     max_dilation: float = field(metadata=spec(gt=0.0))
     dilation_levels: int = field(metadata=spec(ge=2))
 
@@ -96,8 +94,9 @@ class GridTerrain(Terrain):
     """A terrain from a regular grid of heights."""
 
     def __init__(self, heights: np.ndarray, resolution: float, origin: tuple[float, float],
-                 options: GridOptions):
+                 options: GridOptions, gap_detection: Optional[GapDetection] = None):
         heights = np.asarray(heights, dtype=float)
+        self.gap_detection = gap_detection
         unknown_fraction = check_heights(heights, resolution, origin, options)
         self.raw = heights
         self.filled = _fill_unknown(heights)
@@ -226,41 +225,8 @@ class GridTerrain(Terrain):
         d = dilation if isinstance(dilation, (ca.SX, ca.MX)) else ca.DM.ones(1, xy.shape[1]) * dilation
         return _call(self._spline("envelope"), ca.vertcat(xy, d), 3)
 
-    # -- gaps -------------------------------------------------------------------------------------
-    def gaps_along(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> list[GapBand]:
-        """Gaps on the straight line from start to goal: runs of the terrain lying more than
-        ``gap_depth`` below the high ground on *both* sides within ``gap_width_max``."""
-        start, goal = np.asarray(start_xy, float), np.asarray(goal_xy, float)
-        length = float(np.linalg.norm(goal - start))
-        step = self.resolution / 2.0
-        if length < step:
-            return []
-        u = (goal - start) / length
-        window = int(np.ceil(self.options.gap_width_max / step))
-        s = np.arange(-window * step, length + (window + 1) * step, step)
-        h = self.height(start[None, :] + s[:, None] * u[None, :])
-        padded = np.pad(h, window, mode="edge")
-        views = np.lib.stride_tricks.sliding_window_view(padded, window + 1)
-        behind = views[:h.size].max(axis=1)            # max over [i - window, i]
-        ahead = views[window:window + h.size].max(axis=1)  # max over [i, i + window]
-        deep = h < np.minimum(behind, ahead) - self.options.gap_depth
-        bands, i = [], 0
-        offset = float(u @ start)
-        while i < deep.size:
-            if not deep[i]:
-                i += 1
-                continue
-            j = i
-            while j + 1 < deep.size and deep[j + 1]:
-                j += 1
-            # the edges lie between the last high and the first deep sample; the samples
-            # beyond start and goal only tell the ground there, a gap must be between them
-            if 0.0 < (s[i] + s[j]) / 2.0 < length:
-                bands.append(GapBand((float(u[0]), float(u[1])), offset + s[i] - step,
-                                     offset + s[j] + step))
-            i = j + 1
-        return bands
-
+    def gap_step(self) -> float:
+        return self.resolution / 2.0
 
 
 def _constant(xy: Any, value: float) -> Any:

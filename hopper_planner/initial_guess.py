@@ -14,26 +14,45 @@ import numpy as np
 from hopper_planner import quaternion as Q
 from hopper_planner.formulation import Formulation, GapAssignment, assign_gaps
 from hopper_planner.task import Task
+from hopper_planner.terrain.section import section
 
 _ARC_SAMPLES = 25  # points along a flight to find the highest terrain under it
 
 
+def landing_dilation(t: Task) -> float:
+    """The dilation a typical touchdown sees: the foot radius plus the spacing of the samples
+    of a nominal flight interval (nominal hop over nominal knots, M samples)."""
+    s, c = t.schedule, t.formulation.clearance
+    return c.foot_radius + s.nominal_hop_length / (s.nominal_knots_per_phase * c.samples_per_interval)
+
+
 def contact_stations(t: Task, gaps: list[GapAssignment]) -> np.ndarray:
-    """Guessed contact locations, shape (n_contacts, 3)."""
-    c0 = np.asarray(t.initial.com[:2])
-    cf = np.asarray(t.goal.com[:2])
+    """Guessed contact locations (n_contacts, 3): evenly spaced along the way from start to
+    goal, kept on the side of each gap its flight assigns, and moved to the nearest landable
+    ground (terrain/section.py: no wall, crest or edge within the landing dilation)."""
     n = t.schedule.steps
-    fractions = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(1)
-    xy = c0[None, :] + fractions[:, None] * (cf - c0)[None, :]
+    way = section(t, t.formulation.gap_detection.step, landing_dilation(t))
+    length = float(way.s[-1])
+    ideal = np.linspace(0.0, length, n) if n > 1 else np.zeros(1)
+    low, high = np.full(n, 0.0), np.full(n, length)
     margin = t.formulation.clearance.gap_edge_margin
-    for g in gaps:
-        u = np.asarray(g.band.direction)
+    offset = float(way.direction @ way.start)
+    for g in gaps:  # bands run along the way: their coordinate is offset + s
         for i in range(n):
-            s = xy[i] @ u
-            before = i <= g.flight_phase
-            limit = g.band.start - margin if before == g.forward else g.band.end + margin
-            if (before == g.forward and s > limit) or (before != g.forward and s < limit):
-                xy[i] = xy[i] + (limit - s) * u
+            if g.before(i):
+                high[i] = min(high[i], g.band.start - margin - offset)
+            else:
+                low[i] = max(low[i], g.band.end + margin - offset)
+    stations = np.clip(ideal, low, high)
+    last = n - 1
+    for i in range(n):
+        if i == last and n > 1:
+            continue  # the last foothold stays under the goal (at rest the CoM stands on it)
+        allowed = way.landable & (way.s >= low[i]) & (way.s <= high[i])
+        if allowed.any() and not way.landable_at(stations[i]):
+            candidates = way.s[allowed]
+            stations[i] = float(candidates[np.argmin(np.abs(candidates - stations[i]))])
+    xy = way.xy(stations)
     z = t.terrain.numeric("surface", xy)
     return np.column_stack([xy, z])
 

@@ -17,15 +17,30 @@ motion, no longer a cap on it). E_d is the terrain envelope, an upper bound of t
 terrain's maximum over a disk of radius d (terrain/).
 
 Where the foot leaves or meets the ground (lift-off, touchdown) it is on the surface, not above
-the envelope: there the first (last) sample is dropped, and instead the ground around the
-foothold may rise at most ``landing_flatness`` above the surface within the dilation of that
-flight interval (so the segment to the next sample stays clear).
+the envelope: there the first (last) sample is dropped, and instead the ground within the
+dilation d of that flight interval must lie within ``landing_flatness`` of the surface's
+tangent plane at the foothold (slope g = |∇ surface|):
+
+    E_d(p) - s(p) - g d <= landing_flatness     (nothing rises above the plane: no wall)
+    s(p) - g d - F_d(p) <= landing_flatness     (nothing falls away below it: no crest, edge)
+
+with F_d the terrain's floor (a lower bound of its minimum over the disk). On a planar slope
+both are zero, so any slope is a foothold (the friction cone decides whether it holds, see
+:mod:`.contact`); next to a wall, on a ridge's crest or a step's edge they are not. Then the
+segment from the foothold to the next sample, both above the tangent plane and the terrain
+within d, stays clear too.
 """
 from __future__ import annotations
 
 import casadi as ca
 
 from hopper_planner.formulation.context import NlpContext
+
+
+def landing_flatness(task) -> float:
+    """How far the ground around a foothold may leave its tangent plane: the configured
+    flatness, plus the map's own noise where the terrain reports one (a sensed grid)."""
+    return task.formulation.clearance.landing_flatness + task.terrain.flatness_allowance()
 
 
 def travel(a, b, smoothing: float):
@@ -72,10 +87,17 @@ def build(nlp: NlpContext) -> None:
             C.add("foot_clearance", clear[j], opt.foot_margin, ca.inf, k)
     if ends:
         feet = nlp.rows([p for p, _, _ in ends])
-        rise = (_envelope(nlp, feet[:2, :], [d for _, d, _ in ends], [k for _, _, k in ends])
-                - terrain.surface(feet[:2, :]))
-        for j, (_, _, k) in enumerate(ends):
-            C.add("landing_flatness", rise[j], -ca.inf, opt.landing_flatness, k)
+        xy = feet[:2, :]
+        d = ca.horzcat(*[d for _, d, _ in ends])
+        knots_at = [k for _, _, k in ends]
+        surface = terrain.surface(xy)
+        gradient = terrain.surface_gradient(xy)
+        slope = ca.sqrt(ca.sum1(gradient * gradient) + opt.travel_smoothing ** 2)
+        rise = _envelope(nlp, xy, [d[j] for j in range(d.shape[1])], knots_at) - surface - slope * d
+        drop = surface - slope * d - terrain.floor(xy, d)
+        flat = landing_flatness(t)
+        for j, k in enumerate(knots_at):
+            C.add("landing_flatness", ca.vertcat(rise[j], drop[j]), -ca.inf, flat, k)
 
     # the body sphere during every interval
     points, dilations, knots = [], [], []

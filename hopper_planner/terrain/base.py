@@ -69,8 +69,22 @@ class Terrain(abc.ABC):
         numpy (..., 2) -> (...)."""
 
     @abc.abstractmethod
-    def envelope(self, xy: Any, dilation: float) -> Any:
-        """Smooth upper bound of max_{|d| <= dilation} height(xy + d); shapes as surface."""
+    def envelope(self, xy: Any, dilation: Any) -> Any:
+        """Smooth upper bound of max_{|d| <= dilation} height(xy + d); shapes as surface; the
+        dilation a number or a CasADi row (1, M)."""
+
+    @abc.abstractmethod
+    def floor(self, xy: Any, dilation: Any) -> Any:
+        """Smooth lower bound of min_{|d| <= dilation} height(xy + d); shapes as envelope."""
+
+    def surface_gradient(self, xy: Any) -> Any:
+        """∇ surface at points: CasADi (2, M) -> (2, M)."""
+        cache = self.__dict__.setdefault("_gradient_function", [])
+        if not cache:
+            sym = ca.SX.sym("xy", 2)
+            cache.append(ca.Function("surface_gradient", [sym],
+                                     [ca.gradient(self.surface(sym), sym)]))
+        return cache[0].map(xy.shape[1])(xy)
 
     def extent(self) -> Optional[tuple[float, float, float, float]]:
         """(x_min, x_max, y_min, y_max) where the terrain is known, or None if unbounded."""
@@ -83,6 +97,11 @@ class Terrain(abc.ABC):
     def max_dilation(self) -> Optional[float]:
         """The largest dilation the envelope is valid for (None: any)."""
         return None
+
+    def flatness_allowance(self) -> float:
+        """Extra landing flatness this terrain needs (m): zero for exact terrain; a sensed map
+        adds its noise."""
+        return 0.0
 
     def is_flat(self) -> bool:
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""
@@ -145,9 +164,7 @@ class Terrain(abc.ABC):
     def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
         """Unit normal n and tangents t1, t2 of the smooth surface at points xy (CasADi
         (2, M)); each (3, M). t1 lies in the x-z plane, t2 = n x t1."""
-        sym = ca.SX.sym("xy", 2)
-        grad = ca.Function("surface_gradient", [sym], [ca.gradient(self.surface(sym), sym)])
-        g = grad.map(xy.shape[1])(xy)
+        g = self.surface_gradient(xy)
         hx, hy = g[0, :], g[1, :]
         norm = ca.sqrt(1.0 + hx * hx + hy * hy)
         n = ca.vertcat(-hx, -hy, ca.DM.ones(1, xy.shape[1])) / ca.repmat(norm, 3, 1)
@@ -157,13 +174,14 @@ class Terrain(abc.ABC):
         return n, t1, t2
 
     def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:
-        """Evaluate ``surface`` or ``envelope`` at numpy points (..., 2) -> (...)."""
+        """Evaluate ``surface``, ``envelope`` or ``floor`` at numpy points (..., 2) -> (...)."""
         xy = np.asarray(xy, dtype=float)
         flat = xy.reshape(-1, 2)
         cache = self.__dict__.setdefault("_numeric_functions", {})
         key = (kind, float(dilation))
         if key not in cache:  # tracing the expression costs more than evaluating it
             sym = ca.SX.sym("xy", 2)
-            expr = self.surface(sym) if kind == "surface" else self.envelope(sym, dilation)
+            expr = (self.surface(sym) if kind == "surface" else
+                    self.floor(sym, dilation) if kind == "floor" else self.envelope(sym, dilation))
             cache[key] = ca.Function(kind, [sym], [expr])
         return np.asarray(cache[key].map(flat.shape[0])(flat.T)).reshape(xy.shape[:-1])

@@ -16,8 +16,10 @@ Vertical walls become walls of slope ``wall_slope`` — outside a rising feature
 sinking one. The envelope dilated by d is an upper bound of the sharp terrain's maximum over
 a disk of radius d, feature by feature (the maximum of a sum is at most the sum of maxima):
 a rising feature's shape is widened by d and smoothed from above; a sinking feature's is
-narrowed by d, smoothed from below and kept >= 0 (a gap may only get shallower). d may be a
-CasADi expression (the clearance dilation grows with the motion between knots).
+narrowed by d, smoothed from below and kept >= 0 (a gap may only get shallower). The floor is
+the mirror image — a lower bound of the sharp terrain's minimum over the disk (rising features
+shrunk, sinking ones grown) — used to keep footholds off crests and edges. d may be a CasADi
+expression (the clearance dilation grows with the motion between knots).
 """
 from __future__ import annotations
 
@@ -31,7 +33,6 @@ from hopper_planner.errors import TaskError
 from hopper_planner.schema import Vector, spec
 from hopper_planner.terrain import shapes
 from hopper_planner.terrain.base import GapDetection, Terrain
-from hopper_planner.terrain.shapes import Mode
 
 Axis = Literal["x", "y"]
 _AXIS_INDEX = {"x": 0, "y": 1}
@@ -73,10 +74,23 @@ class Ridge(_Limited):
     def sharp(self, s: np.ndarray) -> np.ndarray:
         return np.maximum(0.0, 1.0 - np.abs(s - self.center) / (self.span / 2.0))
 
-    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
+    def central(self, s: Any, tol: float, wall_slope: float) -> Any:
+        half = self.span / 2.0
+        return shapes.trapezoid(s, self.center, self.center, half, half, self.height, tol,
+                                "central")
+
+    def grown(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        """The triangle widened by d: a trapezoid with a top 2d wide."""
         half = self.span / 2.0
         return shapes.trapezoid(s, self.center - d, self.center + d, half, half,
-                                self.height, tol, mode)
+                                self.height, tol, "upper")
+
+    def shrunk(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        """The triangle eroded by d: same slopes, apex lowered by d / half, kept >= 0."""
+        half, c = self.span / 2.0, self.center
+        shape = shapes.hinges(s, [c - half + d, c, c + half - d],
+                              [1.0 / half, -2.0 / half, 1.0 / half], self.height, tol, "lower")
+        return shapes.clamp_low(shape, self.height, tol, "lower")
 
 
 @dataclass(frozen=True)
@@ -100,8 +114,17 @@ class Gap(_Limited):
     def sharp(self, s: np.ndarray) -> np.ndarray:
         return ((s > self.start) & (s < self.end)).astype(float)
 
-    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
-        return _hole(s, self.start, self.end, d, self.depth / wall_slope, self.depth, tol, mode)
+    def central(self, s: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.central_interval(s, self.start, self.end, self.depth / wall_slope, True,
+                                       self.depth, tol)
+
+    def grown(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.grown_interval(s, self.start, self.end, d, self.depth / wall_slope,
+                                     self.depth, tol)
+
+    def shrunk(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.shrunk_interval(s, self.start, self.end, d, self.depth / wall_slope,
+                                      self.depth, tol)
 
 
 @dataclass(frozen=True)
@@ -125,9 +148,17 @@ class Block(_Limited):
     def sharp(self, s: np.ndarray) -> np.ndarray:
         return shapes.sharp_trapezoid(s, self.start, self.end)
 
-    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
-        run = self.height / wall_slope
-        return shapes.trapezoid(s, self.start - d, self.end + d, run, run, self.height, tol, mode)
+    def central(self, s: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.central_interval(s, self.start, self.end, self.height / wall_slope, False,
+                                       self.height, tol)
+
+    def grown(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.grown_interval(s, self.start, self.end, d, self.height / wall_slope,
+                                     self.height, tol)
+
+    def shrunk(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.shrunk_interval(s, self.start, self.end, d, self.height / wall_slope,
+                                      self.height, tol)
 
 
 @dataclass(frozen=True)
@@ -153,22 +184,18 @@ class Slope(_Limited):
     def sharp(self, s: np.ndarray) -> np.ndarray:
         return np.clip((s - self.start) / (self.end - self.start), 0.0, 1.0)
 
-    def shape(self, s: Any, d: Any, mode: Mode, tol: float, wall_slope: float) -> Any:
-        # the maximum over ±d of a rising ramp is the ramp shifted back by d; of a falling
-        # ramp (a sinking feature) the minimum of the ramp, shifted forward by d
-        start = self.start - d if self.rises else self.start + d
-        return shapes.ramp(s, start, self.end - self.start, self.magnitude, tol, mode)
+    def central(self, s: Any, tol: float, wall_slope: float) -> Any:
+        return shapes.ramp(s, self.start, self.end - self.start, self.magnitude, tol, "central")
 
+    def grown(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        """The maximum over ±d of the 0-to-1 ramp: the ramp shifted back by d."""
+        return shapes.ramp(s, self.start - d, self.end - self.start, self.magnitude, tol,
+                           "upper")
 
-def _hole(s: Any, low: float, high: float, d: Any, run: float, scale: float, tol: float,
-          mode: Mode) -> Any:
-    """The fraction of the depth of a hole over (low, high) with walls of horizontal run
-    `run` inside it, narrowed by d; its central version keeps the walls from crossing."""
-    if mode == "central":
-        run = min(run, (high - low) / 2.0)
-        return shapes.trapezoid(s, low + run, high - run, run, run, scale, tol, mode)
-    shape = shapes.trapezoid(s, low + d + run, high - d - run, run, run, scale, tol, mode)
-    return shapes.clamp_low(shape, scale, tol, mode)
+    def shrunk(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
+        """The minimum over ±d: the ramp shifted forward by d."""
+        return shapes.ramp(s, self.start + d, self.end - self.start, self.magnitude, tol,
+                           "lower")
 
 
 Feature = Union[Ridge, Gap, Block, Slope]
@@ -207,31 +234,36 @@ class FeatureTerrain(Terrain):
         self.features = list(features)
         self.smoothing = smoothing
 
-    def _factor(self, f: Feature, xy: Any, d: Any, mode: Mode) -> Any:
-        """The product of the feature's extent limits (1 when unlimited)."""
-        total: Any = 1.0
-        tol, run = self.smoothing.height_tolerance, f.magnitude / self.smoothing.wall_slope
+    def _feature(self, f: Feature, xy: Any, d: Any, kind: str) -> Any:
+        """The feature's normalised value (its cross-section times its extent factors):
+        ``surface`` central; otherwise grown by d (an upper bound of its maximum over a disk)
+        or shrunk by d (a lower bound of its minimum) — ``envelope`` grows rising features
+        and shrinks sinking ones, ``floor`` the other way round."""
+        tol, wall = self.smoothing.height_tolerance, self.smoothing.wall_slope
+        s = _coordinate(xy, _AXIS_INDEX[f.axis])
+        run = f.magnitude / wall
+        if kind == "surface":
+            value = f.central(s, tol, wall)
+            for axis, (low, high) in f.limits():
+                value = value * shapes.central_interval(_coordinate(xy, axis), low, high, run,
+                                                        not f.rises, f.magnitude, tol)
+            return value
+        grow = (kind == "envelope") == f.rises
+        value = f.grown(s, d, tol, wall) if grow else f.shrunk(s, d, tol, wall)
         for axis, (low, high) in f.limits():
             c = _coordinate(xy, axis)
-            if f.rises:  # the extent widens with the dilation
-                factor = shapes.trapezoid(c, low - d, high + d, run, run, f.magnitude, tol,
-                                          "central" if mode == "central" else mode)
-            else:        # a sinking feature's extent narrows
-                factor = _hole(c, low, high, d, run, f.magnitude, tol, mode)
-            total = total * factor
-        return total
+            value = value * (shapes.grown_interval(c, low, high, d, run, f.magnitude, tol) if grow
+                             else shapes.shrunk_interval(c, low, high, d, run, f.magnitude, tol))
+        return value
 
-    def _sum(self, xy: Any, d: Any, envelope: bool) -> Any:
+    def _sum(self, xy: Any, d: Any, kind: str) -> Any:
         if isinstance(xy, np.ndarray):
             total: Any = np.full(xy.shape[:-1], self.ground_height)
         else:  # one row of M values for a (2, M) matrix of points
             total = ca.DM.ones(1, xy.shape[1]) * self.ground_height
-        tol, wall = self.smoothing.height_tolerance, self.smoothing.wall_slope
         for f in self.features:
-            mode: Mode = "central" if not envelope else ("upper" if f.rises else "lower")
-            s = _coordinate(xy, _AXIS_INDEX[f.axis])
-            value = f.shape(s, d, mode, tol, wall) * self._factor(f, xy, d, mode)
-            total = total + (value * f.magnitude if f.rises else -value * f.magnitude)
+            value = self._feature(f, xy, d, kind) * f.magnitude
+            total = total + (value if f.rises else -value)
         return total
 
     def height(self, xy: np.ndarray) -> np.ndarray:
@@ -245,10 +277,13 @@ class FeatureTerrain(Terrain):
         return total
 
     def surface(self, xy: Any) -> Any:
-        return self._sum(xy, 0.0, envelope=False)
+        return self._sum(xy, 0.0, "surface")
 
     def envelope(self, xy: Any, dilation: Any) -> Any:
-        return self._sum(xy, dilation, envelope=True)
+        return self._sum(xy, dilation, "envelope")
+
+    def floor(self, xy: Any, dilation: Any) -> Any:
+        return self._sum(xy, dilation, "floor")
 
     def is_flat(self) -> bool:
         return not self.features

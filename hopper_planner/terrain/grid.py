@@ -7,6 +7,7 @@ y = origin[1] + iy * resolution (square cells; rows along y). NaN marks unknown 
   known one), constant beyond the edges;
 - surface: the cubic B-spline whose coefficients are the cell heights (a smoothing spline
   without ringing: each value is a convex combination of nearby heights, exact on flat ground);
+- floor(d): the same with minima (a lower bound of the terrain's minimum over the disk);
 - envelope(d): a tensor B-spline over (x, y, d) — cubic in x and y, quadratic in the dilation
   d — whose coefficients are max-filtered heights, so that it cannot dip below the sharp
   terrain dilated by d, for any d up to ``max_dilation`` (d may be a CasADi expression: the
@@ -59,12 +60,13 @@ def _fill_unknown(heights: np.ndarray) -> np.ndarray:
 
 
 def _block_reduce(heights: np.ndarray, factor: int, how: str) -> np.ndarray:
+    """Blocks of factor x factor cells to one: their max, min or mean."""
     rows = -(-heights.shape[0] // factor) * factor
     cols = -(-heights.shape[1] // factor) * factor
     padded = np.pad(heights, ((0, rows - heights.shape[0]), (0, cols - heights.shape[1])),
                     mode="edge")
     blocks = padded.reshape(rows // factor, factor, cols // factor, factor)
-    return blocks.max(axis=(1, 3)) if how == "max" else blocks.mean(axis=(1, 3))
+    return {"max": blocks.max, "min": blocks.min, "mean": blocks.mean}[how](axis=(1, 3))
 
 
 def check_heights(heights: np.ndarray, resolution: float, origin: tuple[float, float],
@@ -173,20 +175,23 @@ class GridTerrain(Terrain):
         inner = [k for k in inner if k < top]
         return [0.0, 0.0, 0.0] + inner + [top, top, top]
 
-    def envelope_coefficients(self) -> np.ndarray:
-        """(rows, cols, levels) envelope coefficients, by construction (module docstring)."""
-        coarse = self._reduced("max")
+    def envelope_coefficients(self, kind: str = "envelope") -> np.ndarray:
+        """(rows, cols, levels) coefficients of the envelope (maxima) or the floor (minima),
+        by construction (module docstring)."""
+        top = kind == "envelope"
+        coarse = self._reduced("max" if top else "min")
         knots = self.dilation_knots()
         reach = _SPLINE_REACH + self.resolution / self.coarse_resolution
+        filt = ndimage.maximum_filter if top else ndimage.minimum_filter
         out = []
         for level in range(len(knots) - 3):
             radius = knots[level + 3] / self.coarse_resolution + reach
             half = int(np.ceil(radius - 1e-9))
-            out.append(ndimage.maximum_filter(coarse, size=2 * half + 1, mode="nearest"))
+            out.append(filt(coarse, size=2 * half + 1, mode="nearest"))
         return np.stack(out, axis=-1)
 
     def _spline(self, kind: str) -> ca.Function:
-        """The cached surface (2 -> 1) or envelope ((x, y, d) 3 -> 1) spline function."""
+        """The cached surface (2 -> 1), envelope or floor ((x, y, d) 3 -> 1) spline."""
         if kind in self._functions:
             return self._functions[kind]
         x0, y0 = self._coarse_origin()
@@ -197,7 +202,7 @@ class GridTerrain(Terrain):
             flat = coeffs.T.ravel(order="F")  # x fastest
             point = ca.MX.sym("xy", 2)
         else:
-            coeffs = self.envelope_coefficients()
+            coeffs = self.envelope_coefficients(kind)
             rows, cols, _ = coeffs.shape
             knots = [self._knots(cols, x0), self._knots(rows, y0), self.dilation_knots()]
             degree = [3, 3, 2]
@@ -215,15 +220,21 @@ class GridTerrain(Terrain):
         return _call(self._spline("surface"), xy)
 
     def envelope(self, xy: Any, dilation: Any) -> Any:
+        return self._dilated("envelope", xy, dilation)
+
+    def floor(self, xy: Any, dilation: Any) -> Any:
+        return self._dilated("floor", xy, dilation)
+
+    def _dilated(self, kind: str, xy: Any, dilation: Any) -> Any:
         if self.is_flat():
             return _constant(xy, float(self.filled.flat[0]))
         if isinstance(xy, np.ndarray):
             flat = xy.reshape(-1, 2)
             d = np.broadcast_to(np.asarray(dilation, float).reshape(-1), (flat.shape[0],))
             points = np.column_stack([flat, d])
-            return _call(self._spline("envelope"), points, 3).reshape(xy.shape[:-1])
+            return _call(self._spline(kind), points, 3).reshape(xy.shape[:-1])
         d = dilation if isinstance(dilation, (ca.SX, ca.MX)) else ca.DM.ones(1, xy.shape[1]) * dilation
-        return _call(self._spline("envelope"), ca.vertcat(xy, d), 3)
+        return _call(self._spline(kind), ca.vertcat(xy, d), 3)
 
     def gap_step(self) -> float:
         return self.resolution / 2.0

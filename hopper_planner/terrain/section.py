@@ -2,16 +2,17 @@
 higher each landable stretch lies than the one before it.
 
 A point is *landable* when the contact constraints could hold there: the ground within the
-foot's radius rises at most ``landing_flatness`` above the surface (the formulation's landing
-condition with its smallest dilation: a necessary condition) and it lies outside every gap
-band, ``gap_edge_margin`` from its edges.
+landing dilation lies within ``landing_flatness`` of the surface's tangent plane (the
+formulation's landing condition; with the foot radius alone, its smallest dilation, a
+necessary condition), the slope is one the friction cone can stand on, and it lies outside
+every gap band, ``gap_edge_margin`` from its edges.
 Used by the prechecks (the largest climb one flight must make) and by the initial guess
 (footholds snapped to landable ground).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -32,6 +33,10 @@ class Section:
     def xy(self, s: np.ndarray) -> np.ndarray:
         """Points (..., 2) at distances s along the way."""
         return self.start + np.asarray(s)[..., None] * self.direction
+
+    def landable_at(self, s: float) -> bool:
+        """Whether the sample nearest to distance s is landable."""
+        return bool(self.landable[int(np.argmin(np.abs(self.s - s)))])
 
     def nearest_landable(self, s: float) -> float:
         """The landable sample nearest to distance s (s itself if none is landable)."""
@@ -61,9 +66,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 MAX_SAMPLES = 20_000  # a bound on the work, whatever the distance
 
 
-def section(task: "Task", resolution: float) -> Section:
+def section(task: "Task", resolution: float, dilation: Optional[float] = None) -> Section:
     """Sample the way from the task's start to its goal every `resolution` metres (coarser
-    when that would take more than MAX_SAMPLES samples)."""
+    when that would take more than MAX_SAMPLES samples); landable with the landing condition
+    at `dilation` (default: the foot radius alone, the smallest the formulation uses)."""
     start = np.asarray(task.initial.com[:2], float)
     goal = np.asarray(task.goal.com[:2], float)
     length = float(np.linalg.norm(goal - start))
@@ -74,8 +80,13 @@ def section(task: "Task", resolution: float) -> Section:
     terrain = task.terrain
     clearance = task.formulation.clearance
     height = terrain.height(xy)
-    flat = (terrain.numeric("envelope", xy, clearance.foot_radius)
-            - terrain.numeric("surface", xy)) <= clearance.landing_flatness
+    d = clearance.foot_radius if dilation is None else dilation
+    surface = terrain.numeric("surface", xy)
+    slope = _slope(terrain, xy, resolution)
+    allowed = clearance.landing_flatness + terrain.flatness_allowance()
+    flat = ((terrain.numeric("envelope", xy, d) - surface - slope * d <= allowed)
+            & (surface - slope * d - terrain.numeric("floor", xy, d) <= allowed)
+            & (slope <= task.robot.friction_coefficient))
     outside_gaps = np.ones(s.size, bool)
     for band in terrain.gaps_along(start, goal):
         c = band.coordinate(xy)
@@ -83,3 +94,11 @@ def section(task: "Task", resolution: float) -> Section:
         outside_gaps &= (c <= band.start - margin) | (c >= band.end + margin)
     return Section(start=start, direction=direction, s=s, height=height,
                    landable=flat & outside_gaps)
+
+
+def _slope(terrain, xy: np.ndarray, step: float) -> np.ndarray:
+    """|∇ surface| at points (M, 2) by central differences of the smooth surface."""
+    ex, ey = np.array([step, 0.0]), np.array([0.0, step])
+    gx = (terrain.numeric("surface", xy + ex) - terrain.numeric("surface", xy - ex)) / (2 * step)
+    gy = (terrain.numeric("surface", xy + ey) - terrain.numeric("surface", xy - ey)) / (2 * step)
+    return np.hypot(gx, gy)

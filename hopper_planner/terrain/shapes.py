@@ -66,3 +66,27 @@ def clamp_low(v: Any, scale: float, tolerance: float, mode: Mode) -> Any:
 def sharp_trapezoid(s: np.ndarray, low: float, high: float) -> np.ndarray:
     """The indicator of [low, high] (vertical walls), any shape of s."""
     return ((s >= low) & (s <= high)).astype(float)
+
+
+def grown_interval(s: Any, low: float, high: float, d: Any, run: float, scale: float,
+                   tolerance: float) -> Any:
+    """>= the maximum over ±d of the indicator of [low, high]: walls outside, smoothed up."""
+    return trapezoid(s, low - d, high + d, run, run, scale, tolerance, "upper")
+
+
+def shrunk_interval(s: Any, low: float, high: float, d: Any, run: float, scale: float,
+                    tolerance: float) -> Any:
+    """<= the minimum over ±d of the indicator of [low, high]: walls inside, smoothed down,
+    kept >= 0 (an interval narrower than 2d is gone)."""
+    shape = trapezoid(s, low + d + run, high - d - run, run, run, scale, tolerance, "lower")
+    return clamp_low(shape, scale, tolerance, "lower")
+
+
+def central_interval(s: Any, low: float, high: float, run: float, inside: bool, scale: float,
+                     tolerance: float) -> Any:
+    """The indicator of [low, high] with sloped walls, outside it (a raised box) or inside it
+    (a hole; the walls then meet in the middle of an interval narrower than 2 run)."""
+    if inside:
+        run = min(run, (high - low) / 2.0)
+        return trapezoid(s, low + run, high - run, run, run, scale, tolerance, "central")
+    return trapezoid(s, low, high, run, run, scale, tolerance, "central")

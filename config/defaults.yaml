@@ -31,8 +31,11 @@ schedule:
   turn_utilisation: 0.5                  # auto knots and the guess: flights turn at this share of
                                          # the bound (0.3 rad per interval keeps the rotational
                                          # integrator's error near 0.1 rad over a flip)
-  max_iterations_per_try: 400            # auto: a candidate not converged by then gives way to the next
+  max_iterations_per_try: 100            # auto: a candidate not converged by then gives way to the next
+                                         # (successful solves of the corpus take 5-35 iterations)
   max_tries: 3                           # auto: at most this many candidates are solved per request
+  max_turn_error: 0.03                   # rad: auto knots give a turning flight enough intervals that the
+                                         # integrator's error (about turn^3 / (6 n^2)) stays below this
 
 constraints:
   orientation: []
@@ -69,7 +72,10 @@ formulation:
     travel_smoothing: 0.001              # m: |travel| is sqrt(dx^2 + dy^2 + this^2), differentiable at 0
   terrain_smoothing:
     height_tolerance: 0.005              # smoothing of each kink of an analytic profile, as a height error
-    wall_slope: 20.0                     # slope that replaces vertical walls of gaps and blocks
+    wall_slope: 5.0                      # slope that replaces vertical walls of gaps and blocks (steeper
+                                         # walls made IPOPT regularise hard: stairs 15 vs 392 iterations)
+    floor_wall_slope: 20.0               # ... of gaps in the floor (the foothold test): steep, so that the
+                                         # floor of a 3 m gap drops within 0.15 m of its edge, not 0.6 m
   gap_detection:                         # gaps on the start-goal line (analytic and gridded terrain):
     depth: 0.3                           # a run of terrain this far below the ground on both sides ...
     width_max: 1.5                       # ... within this distance is a gap: a flight must cross it
@@ -85,6 +91,10 @@ formulation:
 guess:                                   # automatic initial guess ("linearly spaced", Section III)
   flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way
   dt: 0.05                               # initial knot duration, clipped to [dt_min, dt_max]
+  force_weight: 0.1                      # the sketch made consistent with the dynamics: how much
+                                         # stance forces (in m g) may differ from the weight vs the
+                                         # CoM from the sketch (m), in the least squares
+  leg_rounds: 0                          # then this many rounds with forces along the leg (no torque)
 
 validation:                              # re-integration of a plan and its feasibility checks
   method: DOP853                         # scipy solve_ivp method (DOP853 or Radau)

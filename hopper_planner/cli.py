@@ -22,13 +22,19 @@ from hopper_planner.task import Task, load_task
 from hopper_planner.validation import Verdict, validate
 
 
+def knots_text(per_phase) -> str:
+    """'10' when every phase has 10 intervals, else '10/22/10/...'."""
+    return str(per_phase[0]) if len(set(per_phase)) == 1 else "/".join(map(str, per_phase))
+
+
 def summary(task: Task, plan: Plan) -> str:
     """A one-screen description of a plan."""
     ph = task.phases
     s = plan.solver
     lines = [
-        f"task {task.name}: {task.schedule.steps} steps x {task.schedule.knots_per_phase} knots "
-        f"per phase ({plan.n_knots} knots), {s.n_variables} variables, {s.n_constraints} constraints",
+        f"task {task.name}: {task.schedule.steps} steps x {knots_text(ph.intervals_per_phase)} "
+        f"knots per phase ({plan.n_knots} knots), {s.n_variables} variables, "
+        f"{s.n_constraints} constraints",
         f"solver {s.summary()}",
         f"  {s.message}",
         f"duration {plan.t[-1]:.3f} s; phases: " + " | ".join(

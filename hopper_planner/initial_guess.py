@@ -13,6 +13,7 @@ import numpy as np
 
 from hopper_planner import quaternion as Q
 from hopper_planner.formulation import Formulation, GapAssignment, assign_gaps
+from hopper_planner.guess_dynamics import cone_gains, consistent_com
 from hopper_planner.task import Task
 from hopper_planner.terrain.section import section
 
@@ -57,12 +58,13 @@ def contact_stations(t: Task, gaps: list[GapAssignment]) -> np.ndarray:
     return np.column_stack([xy, z])
 
 
-def _flight_bump(t: Task, a: np.ndarray, b: np.ndarray) -> float:
-    """Apex height of the foot arc above the chord from a to b (3,), clearing the envelope."""
+def _flight_bump(t: Task, a: np.ndarray, b: np.ndarray, intervals: int) -> float:
+    """Apex height of the foot arc above the chord from a to b (3,), clearing the envelope
+    (dilated as the clearance dilates it for a flight of `intervals` intervals)."""
     s = np.linspace(0.0, 1.0, _ARC_SAMPLES)
     chord = a[None, :] + s[:, None] * (b - a)[None, :]
     clearance = t.formulation.clearance
-    per_interval = np.linalg.norm(b[:2] - a[:2]) / t.schedule.knots_per_phase
+    per_interval = np.linalg.norm(b[:2] - a[:2]) / intervals
     dilation = clearance.foot_radius + per_interval / clearance.samples_per_interval
     envelope = t.terrain.numeric("envelope", chord[:, :2], dilation)
     need = np.max(envelope - chord[:, 2])
@@ -108,7 +110,6 @@ def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
     """The guess vector x0 for `form`, for task `t` (of the structure `form` was built for)."""
     ph = t.phases
     r = t.robot
-    k_phase = t.schedule.knots_per_phase
     stations = contact_stations(t, assign_gaps(t))
     travel = stations[-1, :2] - stations[0, :2]
     direction = travel / np.linalg.norm(travel) if np.linalg.norm(travel) > 1e-9 else np.zeros(2)
@@ -120,6 +121,7 @@ def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
     com = np.zeros((ph.n_knots, 3))
     for phase in ph.phases:
         span = np.arange(phase.start, phase.end + 1)
+        k_phase = phase.end - phase.start
         s = (span - phase.start) / k_phase
         if phase.kind == "contact":
             j = phase.index
@@ -134,7 +136,7 @@ def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
             com[span, 2] = stations[j, 2] + r.nominal_height
             continue
         a, b = stations[phase.index], stations[phase.index + 1]
-        bump = _flight_bump(t, a, b)
+        bump = _flight_bump(t, a, b, k_phase)
         flight_time = _flight_time(t, bump, float(turned[phase.end] - turned[phase.start]))
         dt[phase.intervals] = np.clip(flight_time / k_phase, t.schedule.dt_min, t.schedule.dt_max)
         flight_time = float(np.sum(dt[phase.intervals]))
@@ -143,19 +145,42 @@ def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
         end_xy = b[:2] - lean * direction
         com[span, :2] = start_xy + s[:, None] * (end_xy - start_xy)
         com[span, 2] = (a[2] + s * (b[2] - a[2])) + r.nominal_height + 4.0 * s * (1.0 - s) * rise
+    com[0] = t.initial.com
+    com[-1] = t.goal.com
+    # the sketch made dynamically consistent (guess_dynamics): ballistic flights, pushing stances
+    com, force = consistent_com(t, com, dt, foot, t.guess.force_weight, t.guess.leg_rounds)
+    for phase in ph.flight_phases:
         # the foot rides at the centre of the leg box, corrected to meet the contact locations
+        span = np.arange(phase.start, phase.end + 1)
+        s = (span - phase.start) / (phase.end - phase.start)
+        a, b = stations[phase.index], stations[phase.index + 1]
         leg = Q.rotate(quats[span], np.broadcast_to(r.box_center, (span.size, 3)))
         riding = com[span] + leg
         foot[span] = (riding + (1.0 - s)[:, None] * (a - riding[0])[None, :]
                       + s[:, None] * (b - riding[-1])[None, :])
-    com[0] = t.initial.com
-    com[-1] = t.goal.com
     alpha = Q.multiply(Q.conjugate(quats[:-1]), quats[1:])
     beta = Q.cayley_inverse(alpha)
+    contact = list(ph.contact_set)
+    normals, tangents = _terrain_frames(t, stations[[ph.stance_of_knot[k] for k in contact], :2])
     return form.variables.pack({
         "com": com[1:], "quat": quats[1:], "beta": beta, "dt": dt,
-        "gamma": np.full((len(ph.contact_set), 4), 1.0 / 4),  # the rays share the weight
+        "gamma": cone_gains(t, force[contact], normals, tangents),
         "stance": stations, "flight_foot": foot[list(ph.flight_set)],
         "limb_velocity": np.array([(foot[k + 1] - foot[k]) / dt[k]
                                    for k in ph.flight_intervals]).reshape(-1, 3),
     })
+
+
+def _terrain_frames(t: Task, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normals (M, 3) and tangents (M, 2, 3) of the smooth surface at points (M, 2), the frame
+    of eq. (4) (t1 in the x-z plane, t2 = n x t1), by central differences."""
+    step = t.formulation.gap_detection.step
+    ex, ey = np.array([step, 0.0]), np.array([0.0, step])
+    surface = lambda p: t.terrain.numeric("surface", p)  # noqa: E731
+    hx = (surface(xy + ex) - surface(xy - ex)) / (2 * step)
+    hy = (surface(xy + ey) - surface(xy - ey)) / (2 * step)
+    n = np.stack([-hx, -hy, np.ones_like(hx)], -1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    t1 = np.stack([np.ones_like(hx), np.zeros_like(hx), hx], -1)
+    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+    return n, np.stack([t1, np.cross(n, t1)], axis=1)

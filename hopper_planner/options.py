@@ -68,6 +68,8 @@ class FormulationOptions:
 class GuessOptions:
     flight_clearance: float = field(metadata=spec(ge=0.0))
     dt: float = field(metadata=spec(gt=0.0))
+    force_weight: float = field(metadata=spec(gt=0.0))
+    leg_rounds: int = field(metadata=spec(ge=0))
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,9 @@
 What one *step* is: one contact phase (stance). A schedule of n steps is the phase sequence
 C F C ... C with n contact phases and n - 1 flight phases, starting and ending on the ground.
 
-Knots: each phase spans ``knots_per_phase`` = K intervals; consecutive phases share their
-boundary knot, so there are N = (2n - 1) K intervals and N + 1 knots, k = 0..N.
+Knots: each phase spans ``knots_per_phase`` = K intervals — one K for every phase, or one per
+phase (a flight that somersaults needs more); consecutive phases share their boundary knot, so
+there are N = Σ K_j intervals (N = (2n - 1) K for a single K) and N + 1 knots, k = 0..N.
 - landing set: the boundary knots between a flight and a contact phase (touchdown, lift-off).
   The foot is on the terrain there (eq. 2) and the force is zero.
 - contact set: the other knots of contact phases, including knots 0 and N. Friction-cone gains γ
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal
+from typing import Literal, Union
 
 PhaseKind = Literal["contact", "flight"]
 
@@ -49,24 +50,34 @@ class Phase:
 
 @dataclass(frozen=True)
 class PhaseSchedule:
-    """The contact/flight timeline of a task: ``steps`` contact phases, K intervals per phase."""
+    """The contact/flight timeline of a task: ``steps`` contact phases, K intervals per phase
+    (an int for all phases, or a tuple with one K per phase, 2 steps - 1 of them)."""
 
     steps: int
-    knots_per_phase: int
+    knots_per_phase: Union[int, tuple[int, ...]]
 
     def __post_init__(self) -> None:
         if self.steps < 1:
             raise ValueError("schedule.steps must be >= 1")
-        if self.knots_per_phase < 2:
+        if len(self.intervals_per_phase) != 2 * self.steps - 1:
+            raise ValueError(f"schedule.knots_per_phase needs one value per phase "
+                             f"({2 * self.steps - 1}), got {len(self.intervals_per_phase)}")
+        if min(self.intervals_per_phase) < 2:
             raise ValueError("schedule.knots_per_phase must be >= 2")
+
+    @property
+    def intervals_per_phase(self) -> tuple[int, ...]:
+        """K_j for every phase j, in order."""
+        k = self.knots_per_phase
+        return tuple(k) if isinstance(k, (tuple, list)) else (k,) * (2 * self.steps - 1)
 
     @cached_property
     def phases(self) -> tuple[Phase, ...]:
-        k = self.knots_per_phase
-        out = []
-        for j in range(2 * self.steps - 1):
+        out, start = [], 0
+        for j, k in enumerate(self.intervals_per_phase):
             kind: PhaseKind = "contact" if j % 2 == 0 else "flight"
-            out.append(Phase(kind, j // 2, j * k, (j + 1) * k))
+            out.append(Phase(kind, j // 2, start, start + k))
+            start += k
         return tuple(out)
 
     @property

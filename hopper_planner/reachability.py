@@ -196,7 +196,8 @@ def _check_needs_flight(task: "Task") -> None:
 def _check_turns(task: "Task") -> None:
     s = task.schedule
     bound = s.max_turn_per_interval
-    for i, before, knot, turn in required_turns(task, s.steps, s.knots_per_phase):
+    knots = tuple(s.knots_per_phase) if isinstance(s.knots_per_phase, list) else s.knots_per_phase
+    for i, before, knot, turn in required_turns(task, s.steps, knots):
         intervals = knot - before
         if turn > intervals * bound + 1e-9:
             need = int(np.ceil(turn / bound - 1e-9))
@@ -206,14 +207,46 @@ def _check_turns(task: "Task") -> None:
                             f": it needs at least {need} intervals there")
 
 
-def auto_knots(task: "Task", steps: int) -> Optional[int]:
-    """The smallest knots_per_phase >= nominal for which every orientation target can be
-    reached turning in flight at ``turn_utilisation`` of the per-interval bound; None if no
-    value up to ``max_knots_per_phase`` does."""
+def _flight_turns(task: "Task", steps: int) -> dict[int, float]:
+    """For every flight with an orientation target: the rotation it makes, extrapolated from
+    its largest target to the whole flight (a target in the middle of a flight that must
+    land upright again means about twice that turn over the flight)."""
+    from hopper_planner.phases import PhaseSchedule
+
+    nominal = task.schedule.nominal_knots_per_phase
+    schedule = PhaseSchedule(steps, nominal)
+    share = {"start": 0.5, "middle": 0.5, "end": 1.0}  # of the flight done by the target
+    out: dict[int, float] = {}
+    for i, _, knot, turn in required_turns(task, steps, nominal):
+        c = task.constraints.orientation[i]
+        flight = schedule.flight_phases[c.flight_phase]
+        out[c.flight_phase] = max(out.get(c.flight_phase, 0.0), turn / share[c.at])
+    return out
+
+
+def auto_knots(task: "Task", steps: int) -> Optional[tuple[int, ...]]:
+    """Knots per phase (one per phase) when the task leaves them to the planner: the nominal
+    count, more in a flight that turns through Θ — enough intervals to turn at
+    ``turn_utilisation`` of the per-interval bound, and enough that the Lie-group
+    integrator's error, about Θ³ / (6 n²) for n intervals (it turns by θ per interval at a
+    rate of sin θ / h), stays within ``schedule.max_turn_error``. None if a flight would need
+    more than ``max_knots_per_phase``."""
     s = task.schedule
+    knots = [s.nominal_knots_per_phase] * (2 * steps - 1)
     rate = s.turn_utilisation * s.max_turn_per_interval
-    for knots in range(s.nominal_knots_per_phase, s.max_knots_per_phase + 1):
-        if all(flight_intervals_between(steps, knots, before, knot) * rate >= turn
-               for _, before, knot, turn in required_turns(task, steps, knots)):
-            return knots
-    return None
+    for flight, turn in _flight_turns(task, steps).items():
+        need = max(s.nominal_knots_per_phase, int(np.ceil(turn / rate - 1e-9)),
+                   int(np.ceil(np.sqrt(turn ** 3 / (6.0 * s.max_turn_error)) - 1e-9)))
+        if need > s.max_knots_per_phase:
+            return None
+        knots[2 * flight + 1] = need
+    return tuple(knots)
+
+
+def turn_lag(task: "Task") -> float:
+    """The orientation error the rotational integrator is expected to leave at the end of
+    the task's (concrete) schedule: Σ over turning flights of Θ³ / (6 n²)."""
+    s = task.schedule
+    per_phase = task.phases.intervals_per_phase
+    return float(sum(turn ** 3 / (6.0 * per_phase[2 * f + 1] ** 2)
+                     for f, turn in _flight_turns(task, s.steps).items()))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Optional
+from typing import Callable, Optional, Union
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class Attempt:
     """One candidate schedule and what became of it."""
 
     steps: int
-    knots_per_phase: Optional[int]
+    knots_per_phase: Optional[Union[int, tuple[int, ...]]]  # one for all phases, or per phase
     outcome: str            # chosen | failed | refused | not tried
     detail: str
     iterations: int = 0
@@ -46,7 +46,9 @@ class Attempt:
     error: Optional[TaskError] = None  # why a candidate was refused
 
     def line(self) -> str:
-        knots = f" x {self.knots_per_phase}" if self.knots_per_phase else ""
+        k = self.knots_per_phase
+        knots = "" if not k else f" x {k}" if isinstance(k, int) else (
+            f" x {k[0]}" if len(set(k)) == 1 else " x " + "/".join(map(str, k)))
         steps = f"{self.steps} step{'s' if self.steps != 1 else ''}"
         cost = (f" ({self.iterations} iterations, build {self.build_time_s:.2f} s, solve "
                 f"{self.solve_time_s:.2f} s)" if self.outcome in (CHOSEN, FAILED) else "")
@@ -61,7 +63,7 @@ class ScheduleReport:
     reason: str = ""
     attempts: list[Attempt] = field(default_factory=list)
     steps: Optional[int] = None            # the schedule of the plan returned
-    knots_per_phase: Optional[int] = None
+    knots_per_phase: Optional[Union[int, tuple[int, ...]]] = None
 
     @property
     def chosen(self) -> Optional[Attempt]:
@@ -73,9 +75,11 @@ class ScheduleReport:
         return "\n".join([head] + [f"  {a.line()}" for a in self.attempts])
 
     def to_json_dict(self) -> dict:
+        k = self.knots_per_phase
         return {"automatic": self.automatic, "reason": self.reason, "steps": self.steps,
-                "knots_per_phase": self.knots_per_phase,
-                "attempts": [{k: v for k, v in a.__dict__.items() if k != "error"}
+                "knots_per_phase": list(k) if isinstance(k, tuple) else k,
+                "attempts": [{key: (list(v) if isinstance(v, tuple) else v)
+                              for key, v in a.__dict__.items() if key != "error"}
                              for a in self.attempts]}
 
 
@@ -146,7 +150,8 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
     failed: list[tuple[object, int, int]] = []
     tries = 0
     for n in steps:
-        knots = s.knots_per_phase if isinstance(s.knots_per_phase, int) else auto_knots(task, n)
+        knots = s.knots_per_phase if s.knots_per_phase != "auto" else auto_knots(task, n)
+        knots = tuple(knots) if isinstance(knots, list) else knots
         if knots is None:
             report.attempts.append(Attempt(n, None, REFUSED, "no knots_per_phase up to "
                                            f"max_knots_per_phase ({s.max_knots_per_phase}) "
@@ -196,4 +201,4 @@ def concrete_task(task: Task, plan) -> Task:
     if steps is None or knots is None:
         raise TaskError("schedule.steps", "the task leaves the schedule to the planner, and the "
                         "plan does not say which one it used")
-    return with_schedule(task, int(steps), int(knots))
+    return with_schedule(task, int(steps), knots if isinstance(knots, (list, tuple)) else int(knots))

@@ -10,7 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import Any, Literal, Optional, Sequence, Union
 
 import numpy as np
 import yaml
@@ -98,7 +98,8 @@ class ScheduleOptions:
     """
 
     steps: Union[int, Auto] = field(metadata=spec(ge=1, doc="contact phases, or auto"))
-    knots_per_phase: Union[int, Auto] = field(metadata=spec(ge=2, doc="intervals per phase, or auto"))
+    knots_per_phase: Union[int, Auto, list[int]] = field(
+        metadata=spec(ge=2, doc="intervals per phase (one for all, or one per phase), or auto"))
     dt_min: float = field(metadata=spec(gt=0.0))
     dt_max: float = field(metadata=spec(gt=0.0))
     max_turn_per_interval: float = field(metadata=spec(gt=0.0, le=math.pi))
@@ -111,15 +112,20 @@ class ScheduleOptions:
     turn_utilisation: float = field(metadata=spec(gt=0.0, le=1.0))
     max_iterations_per_try: int = field(metadata=spec(ge=1))
     max_tries: int = field(metadata=spec(ge=1))
+    max_turn_error: float = field(metadata=spec(gt=0.0))
 
     def check(self, key: str) -> None:
         if self.dt_max < self.dt_min:
             raise TaskError(f"{key}.dt_max", f"must be >= dt_min ({self.dt_min})")
         if isinstance(self.steps, int) and self.steps > self.max_steps:
             raise TaskError(f"{key}.steps", f"{self.steps} is more than max_steps ({self.max_steps})")
-        if isinstance(self.knots_per_phase, int) and self.knots_per_phase > self.max_knots_per_phase:
-            raise TaskError(f"{key}.knots_per_phase", f"{self.knots_per_phase} is more than "
+        knots = self.knots_per_phase
+        if knots != "auto" and max(knots if isinstance(knots, list) else [knots]) > self.max_knots_per_phase:
+            raise TaskError(f"{key}.knots_per_phase", f"{knots} is more than "
                             f"max_knots_per_phase ({self.max_knots_per_phase})")
+        if isinstance(knots, list) and isinstance(self.steps, int) and len(knots) != 2 * self.steps - 1:
+            raise TaskError(f"{key}.knots_per_phase", f"{len(knots)} values for "
+                            f"{2 * self.steps - 1} phases ({self.steps} steps)")
         if self.nominal_hop_length > self.max_hop_length:
             raise TaskError(f"{key}.nominal_hop_length", f"must be <= max_hop_length "
                             f"({self.max_hop_length})")
@@ -131,7 +137,8 @@ class ScheduleOptions:
     def phases(self) -> PhaseSchedule:
         if self.is_auto:
             raise ValueError("an automatic schedule has no phases until the planner chooses it")
-        return PhaseSchedule(self.steps, self.knots_per_phase)
+        knots = self.knots_per_phase
+        return PhaseSchedule(self.steps, tuple(knots) if isinstance(knots, list) else knots)
 
 
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -288,9 +295,12 @@ def check_concrete(task: Task) -> None:
     check_schedule(task)
 
 
-def with_schedule(task: Task, steps: int, knots_per_phase: int) -> Task:
-    """`task` with a concrete schedule (checked)."""
+def with_schedule(task: Task, steps: int, knots_per_phase: Union[int, Sequence[int]]) -> Task:
+    """`task` with a concrete schedule (checked); knots one for all phases or one per phase."""
+    knots = knots_per_phase if isinstance(knots_per_phase, int) else [int(k) for k in knots_per_phase]
+    if isinstance(knots, list) and len(set(knots)) == 1:
+        knots = knots[0]
     concrete = task.replace(schedule=dataclasses.replace(task.schedule, steps=steps,
-                                                         knots_per_phase=knots_per_phase))
+                                                         knots_per_phase=knots))
     check_concrete(concrete)
     return concrete

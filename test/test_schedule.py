@@ -43,17 +43,29 @@ def test_a_gap_or_a_flip_needs_a_flight():
 
 
 def test_auto_knots_follow_the_turn_each_flight_must_make():
-    """The somersault's π by the middle of flight 0, turning at turn_utilisation of the bound
-    in flight only: at least π / (0.5 x 0.6) = 10.5 flight intervals before the target."""
+    """The somersault's π by the middle of flight 0 means about 2π over that flight: it gets
+    enough intervals to turn at turn_utilisation of the bound and to keep the integrator's
+    error Θ³ / (6 n²) within max_turn_error — and it alone; the other phases keep the nominal
+    count. The plan's rest tilt leaves room for that error."""
+    from hopper_planner.formulation.terminal import planned_tilt
+    from hopper_planner.reachability import turn_lag
+
     task = load_task("somersault_rest")
     s = task.schedule
     knots = auto_knots(task, 4)
+    nominal = s.nominal_knots_per_phase
+    assert knots[0] == nominal and all(k == nominal for k in knots[2:])
+    flight = knots[1]
+    theta = 2 * np.pi
+    assert flight * s.turn_utilisation * s.max_turn_per_interval >= np.pi / 0.5 * 0.5
+    assert theta ** 3 / (6 * flight ** 2) <= s.max_turn_error
+    assert theta ** 3 / (6 * (flight - 1) ** 2) > s.max_turn_error  # the fewest that do
     ((_, before, knot, turn),) = required_turns(task, 4, knots)
-    assert turn == pytest.approx(np.pi, abs=1e-6)
-    flight_intervals = knot - knots  # the target is inside flight 0, which starts at knot K
-    assert flight_intervals * s.turn_utilisation * s.max_turn_per_interval >= turn
-    assert (knots - 1) // 2 * s.turn_utilisation * s.max_turn_per_interval < turn  # smallest
-    assert auto_knots(load_task("obstacle_rest"), 4) == s.nominal_knots_per_phase
+    assert turn == pytest.approx(np.pi, abs=1e-6) and knot - knots[0] == flight // 2
+    concrete = with_schedule(task, 4, knots)
+    assert turn_lag(concrete) == pytest.approx(theta ** 3 / (6 * flight ** 2))
+    assert planned_tilt(concrete) == pytest.approx(task.goal.max_tilt - turn_lag(concrete))
+    assert auto_knots(load_task("obstacle_rest"), 4) == (nominal,) * 7
 
 
 def test_a_full_turn_is_a_turn_of_2_pi_not_zero():

@@ -10,7 +10,7 @@ from hopper_planner.terrain import Block, FeatureTerrain, Gap, GridTerrain, Ridg
 from hopper_planner.terrain import smooth
 from hopper_planner.terrain.features import SmoothingOptions
 
-SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=20.0)
+SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=5.0, floor_wall_slope=20.0)
 GRID = dataclasses.replace(load_task("obstacle").formulation.height_map, max_input_cells=4_000_000)
 
 
@@ -56,15 +56,18 @@ def test_feature_envelope_never_below_dilated_sharp_terrain(features, dilation):
     rng = np.random.default_rng(0)
     points = np.column_stack([rng.uniform(-1.2, 1.2, 3000), rng.uniform(-1.5, 1.5, 3000)])
     envelope = terrain.numeric("envelope", points, dilation)
-    assert np.all(envelope >= _dilated_sharp(terrain, points, dilation) - 1e-9)
+    # (a smoothed clamp's tail may dip a few nanometres: the bound holds to 1 µm)
+    assert np.all(envelope >= _dilated_sharp(terrain, points, dilation) - 1e-6)
 
 
 def test_feature_surface_is_the_terrain_away_from_kinks():
     terrain = FeatureTerrain(0.25, FEATURES[3], SMOOTHING)
     y = np.linspace(-1.5, 1.5, 3001)
     points = np.column_stack([np.full_like(y, 0.9), y])
-    kinks = np.array([-1.0, -0.8, -0.6, 0.1, 0.6])
-    far = np.min(np.abs(y[:, None] - kinks[None, :]), axis=1) > 0.1
+    run = 1.0 / SMOOTHING.wall_slope  # the gap's walls slope inside it over depth / wall_slope
+    kinks = np.array([-1.0, -0.8, -0.6, 0.1, 0.1 + run, 0.6 - run, 0.6])
+    walls = ((y > 0.1) & (y < 0.1 + run)) | ((y > 0.6 - run) & (y < 0.6))
+    far = (np.min(np.abs(y[:, None] - kinks[None, :]), axis=1) > 0.1) & ~walls
     assert np.max(np.abs(terrain.numeric("surface", points) - terrain.height(points))[far]) < 1e-9
 
 

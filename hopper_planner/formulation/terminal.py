@@ -48,10 +48,19 @@ def build(nlp: NlpContext) -> None:
     if goal.rest:
         q = k_.quat[n]
         C.add("final_tilt", 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]),
-              math.cos(goal.max_tilt), ca.inf, n)
+              math.cos(planned_tilt(t)), ca.inf, n)
         weight = np.array([0.0, 0.0, r.weight])
         C.add("final_support", (nlp.force[n] - weight) / r.weight, 0.0, 0.0, n)
         C.add("final_support_point", k_.com[n][:2] - k_.foot[n][:2], 0.0, 0.0, n)
+
+
+def planned_tilt(task: Task) -> float:
+    """The tilt bound the plan itself keeps: ``goal.max_tilt`` less the orientation error the
+    rotational integrator is expected to leave after the task's turns (a flip's θ - sin θ per
+    interval adds up), so that the *real* motion ends within max_tilt; at least half of it."""
+    from hopper_planner.reachability import turn_lag
+
+    return max(task.goal.max_tilt - turn_lag(task), task.goal.max_tilt / 2.0)
 
 
 def nearest_goal_orientation(task: Task) -> np.ndarray:
@@ -75,5 +84,5 @@ def goal_bounds(variables: Variables, task: Task) -> tuple[np.ndarray, np.ndarra
 def structure(task: Task) -> tuple:
     """What of the goal shapes the NLP (the values themselves are parameters and bounds)."""
     g = task.goal
-    return (g.orientation is not None, g.rest, g.max_tilt if g.rest else None,
+    return (g.orientation is not None, g.rest, planned_tilt(task) if g.rest else None,
             g.final_velocity is not None, g.final_angular_velocity is not None)

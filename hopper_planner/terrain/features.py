@@ -217,6 +217,7 @@ class SmoothingOptions:
 
     height_tolerance: float = field(metadata=spec(gt=0.0))
     wall_slope: float = field(metadata=spec(gt=0.0))
+    floor_wall_slope: float = field(metadata=spec(gt=0.0))
 
 
 def _coordinate(xy: Any, axis: int) -> Any:
@@ -239,7 +240,12 @@ class FeatureTerrain(Terrain):
         ``surface`` central; otherwise grown by d (an upper bound of its maximum over a disk)
         or shrunk by d (a lower bound of its minimum) — ``envelope`` grows rising features
         and shrinks sinking ones, ``floor`` the other way round."""
-        tol, wall = self.smoothing.height_tolerance, self.smoothing.wall_slope
+        tol = self.smoothing.height_tolerance
+        # the floor (a foothold test, a few points) keeps the walls of sinking features steep:
+        # a gentle wall outside a deep gap would forbid footholds far from its edge (3 m / 5 =
+        # 0.6 m); rising features keep the gentle walls (steep ones made IPOPT struggle)
+        steep = kind == "floor" and not f.rises
+        wall = self.smoothing.floor_wall_slope if steep else self.smoothing.wall_slope
         s = _coordinate(xy, _AXIS_INDEX[f.axis])
         run = f.magnitude / wall
         if kind == "surface":

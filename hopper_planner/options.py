@@ -41,6 +41,7 @@ class SolverOptions:
 @dataclass(frozen=True)
 class ClearanceOptions:
     samples_per_interval: int = field(metadata=spec(ge=1))
+    body_samples_per_interval: int = field(metadata=spec(ge=1))
     foot_radius: float = field(metadata=spec(ge=0.0))
     foot_margin: float = field(metadata=spec(ge=0.0))
     body_margin: float = field(metadata=spec(ge=0.0))

@@ -2,7 +2,8 @@
 warning in Case 1 ("the interpolated motion might intersect the obstacle") — and the body.
 
 Between knots the foot and the CoM move linearly. On each interval, M = ``samples_per_interval``
-segments split the motion into M + 1 evenly spaced samples (both ends included); their
+(foot) or ``body_samples_per_interval`` (body) segments split the motion into M + 1 evenly
+spaced samples (both ends included); their
 horizontal spacing is L / M for an interval that travels L horizontally. Every point of the
 interval is within L / M of the two samples around it and no lower than the lower of them, so
 requiring at every sample
@@ -101,10 +102,11 @@ def build(nlp: NlpContext) -> None:
 
     # the body sphere during every interval
     points, dilations, knots = [], [], []
+    mb = opt.body_samples_per_interval
     for k in range(ph.n_intervals):
         a, b = k_.com[k], k_.com[k + 1]
-        d = radius + travel(a, b, opt.travel_smoothing) / m
-        for s in fractions:
+        d = radius + travel(a, b, opt.travel_smoothing) / mb
+        for s in [j / mb for j in range(mb + 1)]:
             points.append(a + s * (b - a))
             dilations.append(d)
             knots.append(k)

@@ -70,17 +70,19 @@ def main() -> None:
     if args.only:
         paths = [p for p in paths if p.stem in args.only]
     planner = Planner(cache_size=4)
-    print(f"{'scenario':<26} {'ok':<4} {'steps':>6} {'tries':>5} {'iter':>5} {'solve s':>8} "
+    print(f"{'scenario':<26} {'ok':<4} {'steps':>8} {'tries':>5} {'iter':>5} {'solve s':>8} "
           f"{'build s':>8} {'wall s':>7}  verdict")
     rows = []
     for path in paths:
         r = run(path, planner, args.wall_time)
         rows.append(r)
-        schedule = f"{r.get('steps')}x{r.get('knots_per_phase')}" if "steps" in r else "-"
+        k = r.get("knots_per_phase")
+        knots = "/".join(map(str, sorted(set(k)))) if isinstance(k, (list, tuple)) else k
+        schedule = f"{r.get('steps')}x{knots}" if "steps" in r else "-"
         verdict = ("FEASIBLE" if r["feasible"] else
                    ("INFEASIBLE " + ",".join(r.get("failed_checks", [])) if r["success"]
                     else r["message"][:90]))
-        print(f"{r['scenario']:<26} {'yes' if r['success'] else 'NO':<4} {schedule:>6} "
+        print(f"{r['scenario']:<26} {'yes' if r['success'] else 'NO':<4} {schedule:>8} "
               f"{r.get('tries', 0):>5} {r.get('iterations', 0):>5} {r.get('solve_s', 0):8.3f} "
               f"{r.get('build_s', 0):8.2f} {r['wall_s']:7.2f}  {verdict}", flush=True)
     good = [r for r in rows if r["feasible"]]

@@ -64,8 +64,9 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
     stamps = {conv.stamp_key(m.header.stamp) for m in (plan, forces, com_path, foot_path)}
     assert len(stamps) == 1 and plan.header.frame_id == "map"
     assert states[-1]["plan_stamp"] == "{}.{:09d}".format(*stamps.pop())
-    steps, knots = int(states[-1]["steps"]), int(states[-1]["knots_per_phase"])
-    n = (2 * steps - 1) * knots + 1  # the schedule the node chose for this goal
+    steps = int(states[-1]["steps"])
+    knots = [int(k) for k in states[-1]["knots_per_phase"].split("/")]  # one, or one per phase
+    n = (sum(knots) if len(knots) > 1 else (2 * steps - 1) * knots[0]) + 1  # the node's schedule
     assert plan.joint_names == ["com", "foot"] and len(plan.points) == n
     t = [conv.seconds(p.time_from_start) for p in plan.points]
     assert np.all(np.diff(t) > 0)

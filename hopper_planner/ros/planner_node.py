@@ -206,7 +206,9 @@ class PlannerNode(common.SettingsNode):
                   "max_violation": f"{stats.max_violation:.3g}"}
         if plan.schedule is not None:
             report = plan.schedule
-            values.update(steps=report.steps, knots_per_phase=report.knots_per_phase,
+            k = report.knots_per_phase
+            values.update(steps=report.steps,
+                          knots_per_phase=k if isinstance(k, int) else "/".join(map(str, k)),
                           schedule="automatic" if report.automatic else "as given",
                           schedule_tries="; ".join(a.line() for a in report.attempts))
         if request.stop.is_set() and not stats.success:

@@ -94,3 +94,66 @@ def test_half_turn_is_the_slerp_midpoint(rng):
         half = Q.half_turn(alpha)
         assert np.allclose(Q.multiply(half, half), alpha)
         assert np.isclose(Q.rotation_angle(half), Q.rotation_angle(alpha) / 2)
+
+
+def _axis_angle_by_hand(axis: np.ndarray, angle: float) -> np.ndarray:
+    """[cos(θ/2), sin(θ/2) n] written out, independent of the module."""
+    n = axis / np.linalg.norm(axis)
+    return np.array([np.cos(angle / 2), *(np.sin(angle / 2) * n)])
+
+
+def test_log_of_either_sign_is_the_short_rotation_vector(rng):
+    """log(q) = log(-q) = θ n with θ in [0, π], batched over (20, 4), including q with w < 0."""
+    axes = rng.normal(size=(20, 3))
+    angles = rng.uniform(0.0, np.pi * 0.999, size=20)
+    q = np.stack([_axis_angle_by_hand(a, t) for a, t in zip(axes, angles)])
+    want = axes / np.linalg.norm(axes, axis=1, keepdims=True) * angles[:, None]
+    assert np.allclose(Q.log(q), want)
+    assert np.allclose(Q.log(-q), want)          # w < 0: same rotation, same vector
+    assert np.allclose(Q.log(3.0 * q), want)     # normalised first
+    assert np.all(np.linalg.norm(Q.log(-q), axis=1) <= np.pi + 1e-12)
+
+
+def test_log_of_the_identity_and_tiny_turns(rng):
+    assert np.allclose(Q.log(np.array([1.0, 0.0, 0.0, 0.0])), 0.0)
+    tiny = _axis_angle_by_hand(np.array([0.0, 1.0, 0.0]), 1e-9)
+    assert np.allclose(Q.log(tiny), [0.0, 1e-9, 0.0], rtol=1e-6, atol=0.0)
+
+
+def test_exp_is_the_axis_angle_quaternion_batched(rng):
+    """exp(θ n) = [cos(θ/2), sin(θ/2) n] for a (20, 3) batch, and exp(0) = identity."""
+    rotvec = rng.normal(size=(20, 3))
+    want = np.stack([_axis_angle_by_hand(v, np.linalg.norm(v)) for v in rotvec])
+    assert np.allclose(Q.exp(rotvec), want)
+    assert np.allclose(Q.exp(np.zeros(3)), [1.0, 0.0, 0.0, 0.0])
+    assert np.allclose(Q.exp(np.array([1e-9, 0.0, 0.0])), [1.0, 5e-10, 0.0, 0.0], atol=1e-15)
+
+
+def test_slerp_moves_at_constant_rate_along_the_geodesic(rng):
+    a = _axis_angle_by_hand(np.array([0.3, -1.0, 0.2]), 0.4)
+    turn = _axis_angle_by_hand(np.array([1.0, 2.0, 0.5]), 1.2)
+    b = Q.multiply(a, turn)
+    s = np.linspace(0.0, 1.0, 7)
+    path = Q.slerp(a, b, s)
+    assert path.shape == (7, 4)
+    assert np.allclose(Q.angle_between(path, np.broadcast_to(a, (7, 4))), 1.2 * s)
+    for qs, si in zip(path, s):   # a ⊗ (the same axis, a fraction of the angle)
+        assert np.allclose(qs, Q.multiply(a, _axis_angle_by_hand(np.array([1.0, 2.0, 0.5]),
+                                                                 1.2 * si)))
+
+
+def test_rotation_matrix_of_a_batch_matches_the_written_out_matrix(rng):
+    q = Q.normalize(rng.normal(size=(6, 4)))
+    R = Q.rotation_matrix(q)
+    assert R.shape == (6, 3, 3)
+    for qi, Ri in zip(q, R):
+        w, x, y, z = qi
+        want = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        assert np.allclose(Ri, want)
+
+
+def test_from_axis_angle_accepts_lists_and_unnormalised_axes():
+    q = Q.from_axis_angle([0, 0, 2], np.pi / 2)
+    assert np.allclose(q, [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)])

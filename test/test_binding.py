@@ -91,3 +91,31 @@ def test_wall_lies_between_flight_knots_and_the_foot_skims_it(binding):
     s = (wall.start + wall.end) / 2 - y[k]
     z_at_wall = plan.foot[k, 2] + s / (y[k + 1] - y[k]) * (plan.foot[k + 1, 2] - plan.foot[k, 2])
     assert wall.height <= z_at_wall <= wall.height + 0.03
+
+
+@pytest.fixture(scope="module")
+def fast_swing(planner):
+    task = load_task(str(TASKS / "fast_wall_swing.yaml"))
+    return task, planner.plan(task)
+
+
+def test_a_fast_swing_over_a_sharp_wall_stays_clear_between_knots(fast_swing):
+    """The travel-grown clearance (foot samples_per_interval, dilation = radius + travel / M)
+    does not cap the foot's travel per interval, yet keeps every point between knots out of
+    the sharp wall: the crossing interval is ten wall widths long, no knot is on the wall, and a
+    dense check (80 points per interval, sharp terrain) finds the foot nowhere inside it."""
+    task, plan = fast_swing
+    assert plan.solver.success, plan.solver.message
+    wall = task.terrain.features[0]
+    y = plan.foot[:, 1]
+    over = [k for k in range(plan.n_knots - 1)
+            if min(y[k], y[k + 1]) < wall.start and max(y[k], y[k + 1]) > wall.end]
+    assert len(over) == 1 and not np.any((y >= wall.start) & (y <= wall.end))
+    travel = np.linalg.norm(plan.foot[over[0] + 1] - plan.foot[over[0]])
+    assert travel > 10 * (wall.end - wall.start)
+    assert np.linalg.norm(np.diff(plan.foot, axis=0), axis=1).max() > 0.16  # the old cap
+    foot, body, when = ind.dense_clearance(task, plan, samples=80)
+    assert foot >= -1e-6, f"foot {foot:.4f} m inside the terrain at t = {when:.3f} s"
+    assert body > 0.0
+    res = ind.dynamics_residuals(task, plan)
+    assert max(res.values()) <= TOL, res

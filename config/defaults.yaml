@@ -77,6 +77,9 @@ formulation:
                                          # walls made IPOPT regularise hard: stairs 15 vs 392 iterations)
     floor_wall_slope: 20.0               # ... of gaps in the floor (the foothold test): steep, so that the
                                          # floor of a 3 m gap drops within 0.15 m of its edge, not 0.6 m
+    floor_max_wall_run: 0.05             # m: in the floor, the walls of rising features (blocks) take at
+                                         # most this run, so that a tall narrow block (a 1 m stone 0.3 m
+                                         # wide) keeps a landable top (at slope 5 its walls ate 0.4 m)
   gap_detection:                         # gaps on the start-goal line (analytic and gridded terrain):
     depth: 0.3                           # a run of terrain this far below the ground on both sides ...
     width_max: 1.5                       # ... within this distance is a gap: a flight must cross it

@@ -41,6 +41,11 @@ def sqrt(value: Any) -> Any:
     return ca.sqrt(value) if is_symbolic(value) else np.sqrt(value)
 
 
+def minimum(a: Any, b: Any) -> Any:
+    """Elementwise min of a number/array/CasADi expression and another."""
+    return ca.fmin(a, b) if is_symbolic(a, b) else np.minimum(a, b)
+
+
 def dot(a: Any, b: Any, n: int = 3) -> Any:
     """Inner product of two length-n vectors (batched for numpy)."""
     return sum(x * y for x, y in zip(split(a, n), split(b, n)))

@@ -10,7 +10,8 @@ from hopper_planner.terrain import Block, FeatureTerrain, Gap, GridTerrain, Ridg
 from hopper_planner.terrain import smooth
 from hopper_planner.terrain.features import SmoothingOptions
 
-SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=5.0, floor_wall_slope=20.0)
+SMOOTHING = SmoothingOptions(height_tolerance=0.005, wall_slope=5.0, floor_wall_slope=20.0,
+                            floor_max_wall_run=0.05)
 GRID = dataclasses.replace(load_task("obstacle").formulation.height_map, max_input_cells=4_000_000)
 
 
@@ -25,13 +26,13 @@ def test_smooth_hinges_bracket_the_hinge_and_meet_it_far_away(width):
     assert np.max(np.abs(smooth.hinge_lower(x, width) - hinge)[far]) < 1e-8
 
 
-def _dilated_sharp(terrain, points, dilation, n=81):
-    """Brute-force max of the sharp terrain over a disk of radius `dilation`."""
+def _dilated_sharp(terrain, points, dilation, n=81, reduce=np.max):
+    """Brute-force max (or min) of the sharp terrain over a disk of radius `dilation`."""
     r = np.linspace(-dilation, dilation, n)
     dx, dy = np.meshgrid(r, r)
     inside = dx ** 2 + dy ** 2 <= dilation ** 2 + 1e-12
     offsets = np.stack([dx[inside], dy[inside]], -1)
-    return np.max(terrain.height(points[:, None, :] + offsets[None, :, :]), axis=1)
+    return reduce(terrain.height(points[:, None, :] + offsets[None, :, :]), axis=1)
 
 
 FEATURES = [
@@ -46,6 +47,9 @@ FEATURES = [
     [Gap("gap", "y", -0.3, 0.3, 1.5, x=(-0.4, 0.4))],
     [Slope("slope", "y", -0.5, 0.5, 0.7, x=(-0.2, 0.6)), Slope("slope", "x", 0.4, 0.9, -0.3)],
     [Gap("gap", "y", -0.2, 0.05, 2.0, x=(-0.1, 0.1))],  # narrower than its walls' run
+    # a stepping stone: a 1 m tall block 0.3 m square standing in a 1 m deep pit
+    [Gap("gap", "y", -0.8, 0.8, 1.0, x=(-0.6, 0.6)),
+     Block("block", "y", -0.15, 0.15, 1.0, x=(-0.15, 0.15))],
 ]
 
 
@@ -201,6 +205,32 @@ def test_a_slope_surface_has_the_slope_normal():
     n = np.asarray(n).ravel()
     assert np.allclose(n, np.array([0.0, -0.7, 1.0]) / np.sqrt(1.49), atol=1e-6)
     assert abs(float(terrain.numeric("surface", np.array([[0.0, 0.5]]))[0]) - 0.35) < 1e-6
+
+
+@pytest.mark.parametrize("features", FEATURES)
+@pytest.mark.parametrize("dilation", [0.02, 0.1, 0.3])
+def test_feature_floor_never_above_the_dilated_sharp_minimum(features, dilation):
+    """The floor (the landing condition's lower bound) is below the sharp terrain's minimum
+    over the disk, for finite features too (1 µm for the smoothed clamps' tails)."""
+    terrain = FeatureTerrain(0.0, features, SMOOTHING)
+    rng = np.random.default_rng(1)
+    points = np.column_stack([rng.uniform(-1.2, 1.2, 1500), rng.uniform(-1.5, 1.5, 1500)])
+    floor = terrain.numeric("floor", points, dilation)
+    assert np.all(floor <= _dilated_sharp(terrain, points, dilation, n=41, reduce=np.min) + 1e-6)
+
+
+def test_a_tall_narrow_stone_keeps_a_landable_top():
+    """A 1 m stone 0.3 m square (its top level with the ground around the pit, at 0): its floor
+    reaches the top over the middle of the stone for a
+    touchdown-sized disk (walls in the floor run at most floor_max_wall_run), where gentle
+    1 m / 5 walls would leave no point of the top at full height."""
+    terrain = FeatureTerrain(0.0, FEATURES[-1], SMOOTHING)
+    d = 0.03
+    top = np.array([[x, y] for x in np.linspace(-0.04, 0.04, 5) for y in np.linspace(-0.04, 0.04, 5)])
+    assert np.all(terrain.numeric("floor", top, d) >= -2 * SMOOTHING.height_tolerance)
+    assert np.all(terrain.numeric("envelope", top, d) <= 2 * SMOOTHING.height_tolerance)
+    gentle = FeatureTerrain(0.0, FEATURES[-1], dataclasses.replace(SMOOTHING, floor_max_wall_run=1.0))
+    assert np.all(gentle.numeric("floor", top, d) < -0.5)
 
 
 @pytest.mark.parametrize("features", FEATURES)

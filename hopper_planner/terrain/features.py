@@ -31,6 +31,7 @@ import numpy as np
 
 from hopper_planner.errors import TaskError
 from hopper_planner.schema import Vector, spec
+from hopper_planner import backend as B
 from hopper_planner.terrain import shapes
 from hopper_planner.terrain.base import GapDetection, Terrain
 
@@ -86,9 +87,11 @@ class Ridge(_Limited):
                                 self.height, tol, "upper")
 
     def shrunk(self, s: Any, d: Any, tol: float, wall_slope: float) -> Any:
-        """The triangle eroded by d: same slopes, apex lowered by d / half, kept >= 0."""
+        """The triangle eroded by d: same slopes, apex lowered by d / half, kept >= 0; zero once
+        d reaches the half span (the disk then always covers ground beside the ridge)."""
         half, c = self.span / 2.0, self.center
-        shape = shapes.hinges(s, [c - half + d, c, c + half - d],
+        e = B.minimum(d, half)  # beyond half the hinges would cross and make a V
+        shape = shapes.hinges(s, [c - half + e, c, c + half - e],
                               [1.0 / half, -2.0 / half, 1.0 / half], self.height, tol, "lower")
         return shapes.clamp_low(shape, self.height, tol, "lower")
 
@@ -218,6 +221,7 @@ class SmoothingOptions:
     height_tolerance: float = field(metadata=spec(gt=0.0))
     wall_slope: float = field(metadata=spec(gt=0.0))
     floor_wall_slope: float = field(metadata=spec(gt=0.0))
+    floor_max_wall_run: float = field(metadata=spec(gt=0.0))
 
 
 def _coordinate(xy: Any, axis: int) -> Any:
@@ -246,6 +250,8 @@ class FeatureTerrain(Terrain):
         # 0.6 m); rising features keep the gentle walls (steep ones made IPOPT struggle)
         steep = kind == "floor" and not f.rises
         wall = self.smoothing.floor_wall_slope if steep else self.smoothing.wall_slope
+        if kind == "floor" and f.rises:  # a tall narrow block keeps a landable top
+            wall = max(wall, f.magnitude / self.smoothing.floor_max_wall_run)
         s = _coordinate(xy, _AXIS_INDEX[f.axis])
         run = f.magnitude / wall
         if kind == "surface":

@@ -180,3 +180,40 @@ def test_momentum_identity_behind_conservation():
         h = rng.uniform(0.01, 0.1)
         assert np.allclose(Q.rotate(alpha, I.body_momentum_before(INERTIA, alpha, h)),
                            I.body_momentum_after(INERTIA, alpha, h))
+
+
+def test_midpoint_com_is_exact_for_a_constant_force():
+    """Constant force f on mass m (not 1): c(h/2) = c_a + v h/2 + a h²/8 with a = f/m - g."""
+    c_a, v, f, h = np.array([0.3, -1.0, 1.1]), np.array([0.5, 1.0, 2.0]), np.array([100.0, -40.0, 500.0]), 0.07
+    a = f / MASS - np.array([0.0, 0.0, GRAVITY])
+    c_b = c_a + v * h + a * h * h / 2.0
+    mid = I.midpoint_com(c_a, c_b, f, f, h, MASS, GRAVITY)
+    assert np.allclose(mid, c_a + v * h / 2.0 + a * h * h / 8.0, atol=1e-14)
+
+
+@pytest.mark.parametrize("split", ["paper", "linear"])
+def test_knot_angular_velocities_under_a_constant_torque_are_exact(split):
+    """Spin about the principal z axis under a constant body torque τ from ω0: ω(t) = ω0 + τ t / I_z.
+    The orientation is marched by the discrete Euler-Lagrange equation P⁻(α_{k-1}) + F⁺_{k-1}
+    = P⁺(α_k) - F⁻_k (a single axis: |P±| = I_z sin θ / h); the knot velocities read back
+    through the Legendre transforms with the impulses lie on the exact line (ω is linear in t,
+    which the variational integrator reproduces; a sign error on F⁻ leaves τ h / I_z)."""
+    tau, w0, horizon = 1.5, 0.4, 1.0
+    errors = []
+    for h in (0.02, 0.01):
+        n = int(round(horizon / h))
+        dt = np.full(n, h)
+        torque = np.tile([0.0, 0.0, tau], (n + 1, 1))
+        left, right = impulses(torque, dt, split)
+        theta = np.empty(n)
+        momentum = INERTIA[2] * w0 + left[0, 2]          # P⁺(α_0) = Π_0 + F⁻_0
+        for k in range(n):
+            if k:
+                momentum = (INERTIA[2] * np.sin(theta[k - 1]) / h + right[k - 1, 2] + left[k, 2])
+            theta[k] = np.arcsin(momentum * h / INERTIA[2])
+        alpha = np.column_stack([np.cos(theta / 2), np.zeros(n), np.zeros(n), np.sin(theta / 2)])
+        omega = I.knot_angular_velocities(INERTIA, alpha, dt, left, right)
+        t = np.arange(n + 1) * h
+        assert np.allclose(omega[:, :2], 0.0)
+        errors.append(np.abs(omega[:, 2] - (w0 + tau * t / INERTIA[2])).max())
+    assert max(errors) < 1e-10, errors

@@ -263,3 +263,31 @@ def test_grid_envelope_with_a_dilation_row_is_never_below_the_dilated_terrain():
         points.T, d[None, :])).ravel()
     truth = np.array([_dilated_sharp(terrain, p[None], di, n=31)[0] for p, di in zip(points, d)])
     assert np.all(values >= truth - 1e-9)
+
+
+def test_section_along_an_offset_diagonal_way_finds_each_climb_largest_first():
+    """The way from (1, -0.5) to (2.2, 1.1) (2 m long, not from the origin, not along an axis)
+    over a 0.1 m then a 0.3 m block (along y): samples on the segment, two climbs with the
+    blocks' rises where the way meets their walls, the larger first; a slope of 0.5 along y
+    is measured as such by the section's central differences."""
+    from hopper_planner.schema import merge
+    from hopper_planner.task import task_from_dict
+    from hopper_planner.resources import load_yaml, task_path
+    from hopper_planner.terrain.section import _slope, section
+
+    data = merge(load_yaml(task_path("obstacle")), {
+        "initial": {"com": [1.0, -0.5, 1.1]}, "goal": {"com": [2.2, 1.1, 1.5]},
+        "terrain": {"ground_height": 0.0, "features": [
+            {"type": "block", "axis": "y", "start": 0.0, "end": 5.0, "height": 0.1},
+            {"type": "block", "axis": "y", "start": 0.6, "end": 5.0, "height": 0.3}]}})
+    task = task_from_dict(data, name="offset")
+    way = section(task, 0.01)
+    assert np.isclose(way.s[-1], 2.0)
+    assert np.allclose(way.xy(np.array([0.0, 2.0])), [[1.0, -0.5], [2.2, 1.1]])
+    climbs = way.climbs()
+    assert [round(c[0], 3) for c in climbs] == [0.3, 0.1]
+    wall_s = [(0.6 + 0.5) / 0.8, (0.0 + 0.5) / 0.8]  # where the way's y meets each wall
+    for (rise, s_from, s_to), s_wall in zip(climbs, wall_s):
+        assert s_from < s_wall < s_to and s_to - s_from < 0.3
+    ramp = FeatureTerrain(0.0, [Slope("slope", "y", 0.0, 2.0, 1.0)], SMOOTHING)
+    assert np.allclose(_slope(ramp, np.array([[0.3, 1.0], [-2.0, 0.7]]), 0.01), 0.5)

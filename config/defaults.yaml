@@ -62,9 +62,9 @@ formulation:
   quaternion_component_bound: 1.1        # box on knot quaternion components (unit anyway); without it
                                          # the gap task took 53 IPOPT iterations instead of 17
   clearance:                             # foot and body clearance between knots, against the sharp terrain
-    samples_per_interval: 3              # M: each interval is checked at M + 1 points, ends included; the
+    samples_per_interval: 4              # M: each interval is checked at M + 1 points, ends included; the
                                          # envelope there is dilated by radius + (horizontal travel) / M
-    body_samples_per_interval: 1         # the same for the body sphere (its radius already dilates it)
+    body_samples_per_interval: 2         # the same for the body sphere (its radius already dilates it)
     foot_radius: 0.02                    # m: the foot clears the terrain dilated by this
     foot_margin: 0.005                   # extra height above the envelope
     body_margin: 0.01

@@ -133,6 +133,11 @@ def candidate_steps(task: Task) -> tuple[list[int], str]:
     return [n for n in order if low <= n <= s.max_steps], reason
 
 
+def _intervals(steps: int, knots: Union[int, tuple[int, ...]]) -> int:
+    """Knot intervals of a schedule: 2 steps - 1 phases of `knots` intervals each."""
+    return sum(knots) if isinstance(knots, tuple) else (2 * steps - 1) * knots
+
+
 def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
            stopped: Callable[[], bool]) -> tuple[Optional[object], ScheduleReport]:
     """Try the candidate schedules of `task` within its wall-time budget.
@@ -149,6 +154,7 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
     report = ScheduleReport(automatic=s.is_auto, reason=reason)
     failed: list[tuple[object, int, int]] = []
     tries = 0
+    build_rate = None  # seconds of build per knot interval, from the last build
     for n in steps:
         knots = s.knots_per_phase if s.knots_per_phase != "auto" else auto_knots(task, n)
         knots = tuple(knots) if isinstance(knots, list) else knots
@@ -168,11 +174,20 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
         except TaskError as error:
             report.attempts.append(Attempt(n, knots, REFUSED, str(error), error=error))
             continue
+        expected = build_rate * _intervals(n, knots) if build_rate else 0.0
+        if tries and time.perf_counter() + expected >= deadline:
+            # a build cannot be interrupted: do not start one the budget cannot hold
+            report.attempts.append(Attempt(n, knots, SKIPPED, "solver.max_wall_time left "
+                                           f"({max(0.0, deadline - time.perf_counter()):.1f} s) "
+                                           f"is less than its build (about {expected:.1f} s)"))
+            continue
         tries += 1
         last_try = tries >= s.max_tries or n == steps[-1]
         limit = s.max_iterations_per_try if s.is_auto and not last_try else None
         plan = solve(concrete, deadline, limit)
         st = plan.solver
+        if st.build_time_s > 0.05:  # a fresh build (a cached problem costs nothing)
+            build_rate = st.build_time_s / _intervals(n, knots)
         if s.is_auto and not st.success and st.iterations == 0 and time.perf_counter() >= deadline:
             report.attempts.append(Attempt(n, knots, SKIPPED, "solver.max_wall_time spent "
                                            "while building it", build_time_s=st.build_time_s))

@@ -148,3 +148,35 @@ def test_a_concrete_schedule_is_checked_again():
     task = load_task("gap_rest")
     with pytest.raises(TaskError, match="1 step has no flight"):
         with_schedule(task, 1, 10)
+
+
+def test_a_build_the_remaining_budget_cannot_hold_is_not_started():
+    """A build cannot be interrupted, so after a failed try the search estimates the next
+    build from the last one (seconds per knot interval) and skips candidates that would
+    overrun solver.max_wall_time: the request ends within its budget, and says why."""
+    import time
+    from types import SimpleNamespace
+
+    from hopper_planner.schedule_search import SKIPPED, search
+
+    task = task_from_dict(flat_goal(3.2, solver={"max_wall_time": 1.0},
+                                    schedule={"max_tries": 5}))
+    calls = []
+
+    def solve(concrete, deadline, limit):  # a build of 0.01 s per interval, then failure
+        n = concrete.schedule.steps
+        calls.append(n)
+        build = 0.01 * (2 * n - 1) * 10
+        time.sleep(build)
+        return SimpleNamespace(solver=SimpleNamespace(
+            success=False, iterations=10, build_time_s=build, solve_time_s=0.0,
+            message="failed", max_violation=1.0))
+
+    start = time.perf_counter()
+    plan, report = search(task, solve, lambda: False)
+    # 5 steps first (0.9 s); then 0.1 s is left, less than any other build (2 steps: 0.3 s)
+    assert calls == [5], calls
+    assert time.perf_counter() - start < 1.0
+    skipped = [a for a in report.attempts if a.outcome == SKIPPED]
+    assert skipped and "is less than its build" in skipped[0].detail
+    assert plan is not None and report.steps == 5     # the nearest miss is still reported

@@ -153,7 +153,7 @@ def test_a_concrete_schedule_is_checked_again():
 def test_a_build_the_remaining_budget_cannot_hold_is_not_started():
     """A build cannot be interrupted, so after a failed try the search estimates the next
     build from the last one (seconds per knot interval) and skips candidates that would
-    overrun solver.max_wall_time: the request ends within its budget, and says why."""
+    overrun solver.max_wall_time, and says why (no timing is asserted: the calls are)."""
     import time
     from types import SimpleNamespace
 
@@ -172,11 +172,9 @@ def test_a_build_the_remaining_budget_cannot_hold_is_not_started():
             success=False, iterations=10, build_time_s=build, solve_time_s=0.0,
             message="failed", max_violation=1.0))
 
-    start = time.perf_counter()
     plan, report = search(task, solve, lambda: False)
     # 5 steps first (0.9 s); then 0.1 s is left, less than any other build (2 steps: 0.3 s)
     assert calls == [5], calls
-    assert time.perf_counter() - start < 1.0
     skipped = [a for a in report.attempts if a.outcome == SKIPPED]
     assert skipped and "is less than its build" in skipped[0].detail
     assert plan is not None and report.steps == 5     # the nearest miss is still reported

@@ -86,3 +86,29 @@ def test_the_papers_tasks_keep_their_free_end(solved):
         task, plan = solved[name]
         assert not task.goal.rest
         assert np.linalg.norm(ind.final_velocities(task, plan)[0]) > 0.5
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_goal_orientation_is_reached_by_the_shorter_turn(planner, sign):
+    """goal.orientation: the last knot's quaternion is the goal's (either sign of it asks the
+    same), reached by the shorter turn — 60° of yaw, not 300° — checked by the knot itself and
+    by the independent rotation matrix; the plan also rests there."""
+    yaw = np.radians(60.0)
+    q0 = np.array([1.0, 0.0, 0.0, 0.0])
+    goal_q = sign * np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    data = {"initial": {"com": [0.0, 0.0, 1.1], "velocity": [0, 0, 0], "orientation": q0.tolist(),
+                        "angular_velocity": [0, 0, 0]},
+            "goal": {"com": [0.0, 1.2, 1.1], "rest": True, "orientation": goal_q.tolist()},
+            "terrain": {"ground_height": 0.0, "features": []},
+            "schedule": {"steps": 3, "knots_per_phase": 8}}
+    task = task_from_dict(data, name="turn_60")
+    plan = planner.plan(task)
+    assert plan.solver.success, plan.solver.message
+    q_end = plan.quat_wxyz[-1]
+    assert min(np.abs(q_end - goal_q).max(), np.abs(q_end + goal_q).max()) < 1e-4
+    assert np.allclose(ind.rotmat(q_end), ind.rotmat(goal_q), atol=1e-4)
+    turned = 2 * np.arccos(np.clip(np.abs(plan.quat_wxyz @ q0), 0.0, 1.0))
+    assert turned.max() <= yaw + 0.05      # never the long way round
+    q_lifted = plan.quat_wxyz[-1] * np.sign(plan.quat_wxyz[-1] @ plan.quat_wxyz[0])
+    assert q_lifted @ q0 > 0.0
+    assert max(ind.dynamics_residuals(task, plan).values()) <= 5e-5

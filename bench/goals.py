@@ -100,7 +100,10 @@ def main() -> None:
               f"{'solve s':>8} {'wall s':>7} {'v end':>7} {'w end':>7} {'tilt':>6} verdict")
     print(header)
     for r in rows:
-        schedule = f"{r['steps']}x{r['knots_per_phase']}"
+        k = r["knots_per_phase"]
+        k = k if not isinstance(k, (list, tuple)) else (
+            k[0] if len(set(k)) == 1 else "/".join(map(str, sorted(set(k)))))
+        schedule = f"{r['steps']}x{k}"
         end = (f"{r['final_speed']:7.4f} {r['final_angular_speed']:7.4f} {r['final_tilt_deg']:6.2f} "
                f"{'FEASIBLE' if r['feasible'] else 'INFEASIBLE ' + ','.join(r['failed_checks'])}"
                if "feasible" in r else "-")

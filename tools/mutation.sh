@@ -7,7 +7,7 @@
 #   MUTATION_DIR=/tmp/x MUTATION_SAMPLE=40 bash tools/mutation.sh numerics
 #
 # numerics:     integrators, quaternion (Cayley map), terrain, validation, ROS conversions,
-#               against their unit tests;
+#               against their unit tests and the terminal/schedule tests (rest checks, way section);
 # formulation:  the constraint builders (hopper_planner/formulation/*), against the tests that
 #               solve small tasks and recompute every residual independently (test/independent.py),
 #               stopping at the first failure (-x).
@@ -39,7 +39,9 @@ config_for() {
       '    test/test_quaternion.py' \
       '    test/test_terrain.py' \
       '    test/test_validation.py' \
-      '    test/test_conversions.py' ;;
+      '    test/test_conversions.py' \
+      '    test/test_terminal.py' \
+      '    test/test_schedule.py' ;;
     formulation) printf '%s\n' \
       'only_mutate=hopper_planner/formulation/*' \
       'pytest_add_cli_args_test_selection=test/test_binding.py' \

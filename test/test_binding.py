@@ -119,3 +119,16 @@ def test_a_fast_swing_over_a_sharp_wall_stays_clear_between_knots(fast_swing):
     assert body > 0.0
     res = ind.dynamics_residuals(task, plan)
     assert max(res.values()) <= TOL, res
+
+
+def test_the_objective_is_the_cost_written_out_at_the_solution(binding):
+    """o(x) as solved equals the task's cost recomputed from the plan's knots: Σ |Δp/h|² h over
+    flight intervals (wall_swing, cost.limb_velocity = 1: eq. (3)'s limb velocity is the foot's
+    displacement per second), and Σ h (fastest_low_friction, cost.duration = 1)."""
+    task, plan = binding["wall_swing"]
+    flights = task.phases.flight_intervals
+    step = np.diff(plan.foot, axis=0)
+    limb = sum(float(step[k] @ step[k]) / plan.dt[k] for k in flights)
+    assert plan.solver.objective == pytest.approx(task.cost.limb_velocity * limb, rel=1e-6)
+    task, plan = binding["fastest_low_friction"]
+    assert plan.solver.objective == pytest.approx(task.cost.duration * plan.dt.sum(), rel=1e-9)

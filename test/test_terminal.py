@@ -92,14 +92,15 @@ def test_the_papers_tasks_keep_their_free_end(solved):
 def test_a_goal_orientation_is_reached_by_the_shorter_turn(planner, sign):
     """goal.orientation: the last knot's quaternion is the goal's (either sign of it asks the
     same), reached by the shorter turn — 60° of yaw, not 300° — checked by the knot itself and
-    by the independent rotation matrix; the plan also rests there."""
+    by the independent rotation matrix; the plan also rests there. The ground is raised (0.25 m)
+    so that the contact constraint eq. (2) is checked off z = 0."""
     yaw = np.radians(60.0)
     q0 = np.array([1.0, 0.0, 0.0, 0.0])
     goal_q = sign * np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-    data = {"initial": {"com": [0.0, 0.0, 1.1], "velocity": [0, 0, 0], "orientation": q0.tolist(),
+    data = {"initial": {"com": [0.0, 0.0, 1.35], "velocity": [0, 0, 0], "orientation": q0.tolist(),
                         "angular_velocity": [0, 0, 0]},
-            "goal": {"com": [0.0, 1.2, 1.1], "rest": True, "orientation": goal_q.tolist()},
-            "terrain": {"ground_height": 0.0, "features": []},
+            "goal": {"com": [0.0, 1.2, 1.35], "rest": True, "orientation": goal_q.tolist()},
+            "terrain": {"ground_height": 0.25, "features": []},
             "schedule": {"steps": 3, "knots_per_phase": 8}}
     task = task_from_dict(data, name="turn_60")
     plan = planner.plan(task)
@@ -112,3 +113,4 @@ def test_a_goal_orientation_is_reached_by_the_shorter_turn(planner, sign):
     q_lifted = plan.quat_wxyz[-1] * np.sign(plan.quat_wxyz[-1] @ plan.quat_wxyz[0])
     assert q_lifted @ q0 > 0.0
     assert max(ind.dynamics_residuals(task, plan).values()) <= 5e-5
+    assert ind.foot_on_terrain(task, plan) <= 1e-6

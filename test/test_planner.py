@@ -131,3 +131,37 @@ def test_failed_ipopt_status_is_reported_with_the_largest_violation(solved):
     assert not plan.solver.success
     assert "Restoration_Failed" in plan.solver.message
     assert plan.solver.max_violation > 1e-3 and plan.solver.worst_constraint in plan.solver.message
+
+
+def _stance_feet(task, plan) -> np.ndarray:
+    """The foothold (y) of each contact phase, from the plan's knots: (n_contacts,)."""
+    return np.array([plan.foot[p.start, 1] for p in task.phases.contact_phases])
+
+
+def test_the_gap_is_crossed_by_the_middle_flight_forwards_and_backwards(solved, planner):
+    """The automatic assignment gives the gap to the flight whose straight path crosses its
+    middle — flight 1 of 3 steps, forwards (the paper's gap) and walking back the same way —
+    and an explicit gap_crossings entry is obeyed; footholds keep gap_edge_margin from the
+    edges on the side the assignment says (checked on the plan's knots)."""
+    from hopper_planner.schema import merge
+    from hopper_planner.resources import load_yaml, task_path
+    from hopper_planner.task import task_from_dict
+
+    task, plan = solved["gap"]
+    gap, margin = task.terrain.features[0], task.formulation.clearance.gap_edge_margin
+    feet = _stance_feet(task, plan)
+    assert np.all(feet[:2] <= gap.start - margin + 1e-6) and feet[2] >= gap.end + margin - 1e-6
+    base = load_yaml(task_path("gap"))
+    back = merge(base, {"initial": {"com": [0.0, 1.4, 1.1]}, "goal": {"com": [0.0, -0.9, 1.1]}})
+    explicit = merge(base, {"constraints": {"gap_crossings": [{"gap": 0, "flight_phase": 0}]}})
+    for data, before in ((back, 2), (explicit, 1)):
+        t = task_from_dict(data, name="gap_variant")
+        p = planner.plan(t)
+        assert p.solver.success, p.solver.message
+        feet = _stance_feet(t, p)
+        forward = t.goal.com[1] > t.initial.com[1]
+        near, far = (gap.start - margin, gap.end + margin)[::1 if forward else -1]
+        sign = 1.0 if forward else -1.0
+        assert np.all(sign * (feet[:before] - near) <= 1e-6), feet
+        assert np.all(sign * (feet[before:] - far) >= -1e-6), feet
+        assert max(ind.dynamics_residuals(t, p).values()) <= TOL

@@ -78,6 +78,10 @@ def test_a_final_velocity_goal_is_met_on_the_knots_and_in_the_simulation(planner
     verdict = validate(task, plan, task.validation)
     assert verdict.feasible, verdict.summary()
     assert np.linalg.norm(verdict.simulated.velocity[-1] - [0.0, 1.0, 0.0]) < 0.05
+    # the reported final speed is the simulated one (what --validate and the simulator print)
+    assert verdict.metrics.final_speed == pytest.approx(
+        np.linalg.norm(verdict.simulated.velocity[-1]), rel=1e-12)
+    assert verdict.metrics.final_speed == pytest.approx(1.0, abs=0.05)
 
 
 def test_the_papers_tasks_keep_their_free_end(solved):

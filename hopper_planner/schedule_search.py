@@ -186,7 +186,7 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
         limit = s.max_iterations_per_try if s.is_auto and not last_try else None
         plan = solve(concrete, deadline, limit)
         st = plan.solver
-        if st.build_time_s > 0.05:  # a fresh build (a cached problem costs nothing)
+        if st.build_time_s > 0.0:  # a fresh build (a cache hit reports 0)
             build_rate = st.build_time_s / _intervals(n, knots)
         if s.is_auto and not st.success and st.iterations == 0 and time.perf_counter() >= deadline:
             report.attempts.append(Attempt(n, knots, SKIPPED, "solver.max_wall_time spent "

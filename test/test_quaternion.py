@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+import independent as ind
 from hopper_planner import quaternion as Q
 
 
@@ -146,12 +147,8 @@ def test_rotation_matrix_of_a_batch_matches_the_written_out_matrix(rng):
     q = Q.normalize(rng.normal(size=(6, 4)))
     R = Q.rotation_matrix(q)
     assert R.shape == (6, 3, 3)
-    for qi, Ri in zip(q, R):
-        w, x, y, z = qi
-        want = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-        assert np.allclose(Ri, want)
+    for qi, Ri in zip(q, R):  # test/independent.py writes the matrix out
+        assert np.allclose(Ri, ind.rotmat(qi))
 
 
 def test_from_axis_angle_accepts_lists_and_unnormalised_axes():

@@ -245,13 +245,14 @@ class FeatureTerrain(Terrain):
         or shrunk by d (a lower bound of its minimum) — ``envelope`` grows rising features
         and shrinks sinking ones, ``floor`` the other way round."""
         tol = self.smoothing.height_tolerance
-        # the floor (a foothold test, a few points) keeps the walls of sinking features steep:
-        # a gentle wall outside a deep gap would forbid footholds far from its edge (3 m / 5 =
-        # 0.6 m); rising features keep the gentle walls (steep ones made IPOPT struggle)
-        steep = kind == "floor" and not f.rises
-        wall = self.smoothing.floor_wall_slope if steep else self.smoothing.wall_slope
-        if kind == "floor" and f.rises:  # a tall narrow block keeps a landable top
-            wall = max(wall, f.magnitude / self.smoothing.floor_max_wall_run)
+        # walls are gentle (steep ones made IPOPT struggle), except in the floor (a foothold
+        # test, a few points): there a sinking feature's walls are steep — a gentle wall outside
+        # a deep gap would forbid footholds far from its edge (3 m / 5 = 0.6 m) — and a rising
+        # feature's run at most floor_max_wall_run, so a tall narrow block keeps a landable top
+        wall = self.smoothing.wall_slope
+        if kind == "floor":
+            wall = (max(wall, f.magnitude / self.smoothing.floor_max_wall_run) if f.rises
+                    else self.smoothing.floor_wall_slope)
         s = _coordinate(xy, _AXIS_INDEX[f.axis])
         run = f.magnitude / wall
         if kind == "surface":

@@ -107,9 +107,8 @@ class CompiledProblem:
         self.form = form
         self.options = options
         self.stop_when_feasible = stop_when_feasible
-        x, p = form.variables.vector(), form.parameter_vector()
-        g = form.constraints.vector()
-        self.callback = _IterationCallback(x.shape[0], g.shape[0], p.shape[0])
+        self.callback = _IterationCallback(form.variables.size, form.constraints.size,
+                                           form.parameter_vector().shape[0])
         ipopt = {
             "tol": options.optimality_tolerance,
             "constr_viol_tol": 0.5 * options.constraint_tolerance,
@@ -122,10 +121,11 @@ class CompiledProblem:
             "sb": "yes",
         }
         form.output_function()  # built now, with the solver, not after every solve
-        self.solver = ca.nlpsol("hopper", "ipopt", {"x": x, "p": p, "f": form.objective, "g": g},
+        nlp, derivatives = form.functions.problem()  # batched terrain faces: own derivatives
+        self.solver = ca.nlpsol("hopper", "ipopt", nlp,
                                 {"ipopt": ipopt, "print_time": False,
                                  "iteration_callback": self.callback,
-                                 "error_on_fail": False})
+                                 "error_on_fail": False, **derivatives})
         self._lock = threading.Lock()
 
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,

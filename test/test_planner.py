@@ -122,8 +122,7 @@ def test_failed_ipopt_status_is_reported_with_the_largest_violation(solved):
     task, _ = solved["gap"]
     form = Formulation(task)
     x0 = build_initial_guess(form, task)
-    g = ca.Function("g", [form.variables.vector(), form.parameter_vector()],
-                    [form.constraints.vector()])(x0, form.parameter_values(task))
+    g = form.constraint_function()(x0, form.parameter_values(task))
     outcome = SolveOutcome(x=x0, g=np.asarray(g).ravel(), status="Restoration_Failed",
                            ipopt_success=False, iterations=17, solve_time_s=0.1, objective=0.0,
                            stopped=False)

@@ -22,6 +22,7 @@ import numpy as np
 from hopper_planner.formulation import (clearance, contact, dynamics, friction_cone, gaps, knots,
                                         limb, objective, orientation, terminal)
 from hopper_planner.formulation.context import NlpContext, Parameters, Traced
+from hopper_planner.formulation.terrain_faces import NlpFunctions, TerrainFaces
 from hopper_planner.nlp import Constraints, Variables
 from hopper_planner.task import Task
 
@@ -48,12 +49,15 @@ class Formulation:
         self.variables = Variables()
         self.constraints = Constraints()
         self.nlp = NlpContext(task=task, phases=self.phases, variables=self.variables,
-                              constraints=self.constraints, params=Parameters(), traced=Traced())
+                              constraints=self.constraints, params=Parameters(), traced=Traced(),
+                              faces=TerrainFaces(task.terrain))
         self.nlp.knots = knots.declare(self.nlp)
         for _, build in FAMILIES:
             build(self.nlp)
         self.objective = self.nlp.objective
         self.gap_assignments = self.nlp.gaps
+        self.functions = NlpFunctions(self.variables.vector(), self.parameter_vector(),
+                                      self.objective, self.constraints.vector(), self.nlp.faces)
         self._outputs: ca.Function | None = None
 
     # -- parameters and bounds: what may change between solves of one structure ---------------
@@ -68,14 +72,17 @@ class Formulation:
         """Variable bounds for `task`: the structural ones plus its goal."""
         return terminal.goal_bounds(self.variables, task)
 
+    def constraint_function(self) -> ca.Function:
+        """(x, p) -> g, the constraint rows (for residual checks)."""
+        return self.functions.function("constraints", [self.constraints.vector()])
+
     # -- outputs -----------------------------------------------------------------------------
     def output_function(self) -> ca.Function:
         """(x, p) -> (com (3, N+1), quat (4, N+1), foot (3, N+1), force (3, N+1), dt (1, N),
         force impulses F⁻, F⁺ (3, N), torque impulses F⁻, F⁺ (3, N), α (4, N)); built once."""
         if self._outputs is None:
             k_, imp = self.nlp.knots, self.nlp.impulses
-            self._outputs = ca.Function("outputs", [self.variables.vector(),
-                                                    self.parameter_vector()], [
+            self._outputs = self.functions.function("outputs", [
                 ca.horzcat(*k_.com), ca.horzcat(*k_.quat), ca.horzcat(*k_.foot),
                 ca.horzcat(*self.nlp.force), ca.vertcat(*k_.dt).T,
                 ca.horzcat(*imp.force_left), ca.horzcat(*imp.force_right),

@@ -57,12 +57,12 @@ def _envelope(nlp: NlpContext, xy, dilations: list, knots: list):
     if top is not None:
         for d, k in zip(dilations, knots):
             nlp.constraints.add("dilation_range", d, -ca.inf, top, k)
-    return terrain.envelope(xy, ca.horzcat(*dilations))
+    return nlp.faces.envelope(xy, ca.horzcat(*dilations))
 
 
 def build(nlp: NlpContext) -> None:
     t, ph, C, k_ = nlp.task, nlp.phases, nlp.constraints, nlp.knots
-    terrain, opt = t.terrain, t.formulation.clearance
+    opt = t.formulation.clearance
     m = opt.samples_per_interval
     fractions = [j / m for j in range(m + 1)]
     on_ground = ph.in_contact()
@@ -91,11 +91,11 @@ def build(nlp: NlpContext) -> None:
         xy = feet[:2, :]
         d = ca.horzcat(*[d for _, d, _ in ends])
         knots_at = [k for _, _, k in ends]
-        surface = terrain.surface(xy)
-        gradient = terrain.surface_gradient(xy)
+        surface = nlp.faces.surface(xy)
+        gradient = nlp.faces.surface_gradient(xy)
         slope = ca.sqrt(ca.sum1(gradient * gradient) + opt.travel_smoothing ** 2)
         rise = _envelope(nlp, xy, [d[j] for j in range(d.shape[1])], knots_at) - surface - slope * d
-        drop = surface - slope * d - terrain.floor(xy, d)
+        drop = surface - slope * d - nlp.faces.floor(xy, d)
         flat = landing_flatness(t)
         for j, k in enumerate(knots_at):
             C.add("landing_flatness", ca.vertcat(rise[j], drop[j]), -ca.inf, flat, k)

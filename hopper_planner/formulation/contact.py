@@ -16,9 +16,8 @@ def build(nlp: NlpContext) -> None:
     stance = nlp.knots.stance
     xy = nlp.rows([r[:2] for r in stance])
     z = nlp.rows([r[2] for r in stance])
-    terrain = nlp.task.terrain
-    surface = terrain.surface(xy)
-    gradient = terrain.surface_gradient(xy)
+    surface = nlp.faces.surface(xy)
+    gradient = nlp.faces.surface_gradient(xy)
     slope2 = ca.sum1(gradient * gradient)
     mu2 = nlp.task.robot.friction_coefficient ** 2
     for i, phase in enumerate(nlp.phases.contact_phases):

@@ -100,6 +100,7 @@ class NlpContext:
     constraints: Constraints
     params: Parameters
     traced: Traced
+    faces: Any = None                              # TerrainFaces: the terrain in the NLP
     knots: Optional[KnotVariables] = None
     force: list = field(default_factory=list)      # f_k (3,) per knot, eq. (4)
     impulses: Optional[Impulses] = None

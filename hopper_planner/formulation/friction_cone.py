@@ -15,7 +15,7 @@ def cone_rays(nlp: NlpContext) -> list[list]:
     """Per contact phase, the four extreme rays n ± μ t1, n ± μ t2 (SX (3,) each)."""
     mu = nlp.task.robot.friction_coefficient
     stance = nlp.knots.stance
-    n, t1, t2 = nlp.task.terrain.normal_frame(nlp.rows([r[:2] for r in stance]))
+    n, t1, t2 = nlp.faces.normal_frame(nlp.rows([r[:2] for r in stance]))
     return [[n[:, s] + mu * t1[:, s], n[:, s] - mu * t1[:, s],
              n[:, s] + mu * t2[:, s], n[:, s] - mu * t2[:, s]] for s in range(len(stance))]
 

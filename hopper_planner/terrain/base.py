@@ -164,14 +164,19 @@ class Terrain(abc.ABC):
     def normal_frame(self, xy: Any) -> tuple[Any, Any, Any]:
         """Unit normal n and tangents t1, t2 of the smooth surface at points xy (CasADi
         (2, M)); each (3, M). t1 lies in the x-z plane, t2 = n x t1."""
-        g = self.surface_gradient(xy)
-        hx, hy = g[0, :], g[1, :]
-        norm = ca.sqrt(1.0 + hx * hx + hy * hy)
-        n = ca.vertcat(-hx, -hy, ca.DM.ones(1, xy.shape[1])) / ca.repmat(norm, 3, 1)
-        t1 = ca.vertcat(ca.DM.ones(1, xy.shape[1]), ca.DM.zeros(1, xy.shape[1]), hx) \
-            / ca.repmat(ca.sqrt(1.0 + hx * hx), 3, 1)
-        t2 = ca.horzcat(*[B.cross(n[:, j], t1[:, j]) for j in range(xy.shape[1])])
-        return n, t1, t2
+        return normal_frame_from_gradient(self.surface_gradient(xy))
+
+    def batched_faces(self) -> bool:
+        """True when the NLP should evaluate the faces in batches (:meth:`face_derivatives`)
+        instead of writing them into its expression graph."""
+        return False
+
+    def face_derivatives(self, kind: str, points: np.ndarray,
+                         order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A face at points (M, w) with derivatives up to `order`: values (M, o), Jacobians
+        (M, o, w), Hessians (M, o, w, w) (zeros beyond `order`). Kinds: surface (w 2, o 1),
+        surface_gradient (2, 2), envelope and floor ((x, y, dilation): 3, 1)."""
+        raise NotImplementedError(f"{type(self).__name__} writes its faces inline")
 
     def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:
         """Evaluate ``surface``, ``envelope`` or ``floor`` at numpy points (..., 2) -> (...)."""
@@ -185,3 +190,15 @@ class Terrain(abc.ABC):
                     self.floor(sym, dilation) if kind == "floor" else self.envelope(sym, dilation))
             cache[key] = ca.Function(kind, [sym], [expr])
         return np.asarray(cache[key].map(flat.shape[0])(flat.T)).reshape(xy.shape[:-1])
+
+
+def normal_frame_from_gradient(g: Any) -> tuple[Any, Any, Any]:
+    """Unit normal n and tangents t1, t2 (each (3, M)) of a surface with gradient g (2, M):
+    n ∝ (-h_x, -h_y, 1), t1 ∝ (1, 0, h_x) in the x-z plane, t2 = n x t1."""
+    m = g.shape[1]
+    hx, hy = g[0, :], g[1, :]
+    norm = ca.sqrt(1.0 + hx * hx + hy * hy)
+    n = ca.vertcat(-hx, -hy, ca.DM.ones(1, m)) / ca.repmat(norm, 3, 1)
+    t1 = ca.vertcat(ca.DM.ones(1, m), ca.DM.zeros(1, m), hx) / ca.repmat(ca.sqrt(1.0 + hx * hx), 3, 1)
+    t2 = ca.horzcat(*[B.cross(n[:, j], t1[:, j]) for j in range(m)])
+    return n, t1, t2

@@ -34,6 +34,7 @@ from scipy import ndimage
 from hopper_planner.errors import TerrainError
 from hopper_planner.schema import spec
 from hopper_planner.terrain.base import GapDetection, Terrain
+from hopper_planner.terrain.bspline import TensorSpline
 
 _SPLINE_REACH = 2.5  # coarse cells, per axis: a cubic B-spline mixes nodes within 2 cells,
                      # and a block-reduced cell covers half a cell around its centre
@@ -106,7 +107,7 @@ class GridTerrain(Terrain):
         self.origin = (float(origin[0]), float(origin[1]))
         self.options = options
         self.unknown_fraction = float(unknown_fraction)
-        self._functions: dict[str, ca.Function] = {}
+        self._functions: dict[str, Any] = {}  # CasADi functions and TensorSplines, built once
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -190,25 +191,34 @@ class GridTerrain(Terrain):
             out.append(filt(coarse, size=2 * half + 1, mode="nearest"))
         return np.stack(out, axis=-1)
 
+    def tensor_spline(self, kind: str) -> TensorSpline:
+        """The surface (x, y) or the envelope / floor (x, y, d) spline, built once."""
+        key = "tensor_" + kind
+        if key not in self._functions:
+            x0, y0 = self._coarse_origin()
+            if kind == "surface":
+                coeffs = self._reduced("mean")
+                rows, cols = coeffs.shape
+                spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0))),
+                                      (3, 3), coeffs.T.copy())
+            else:
+                coeffs = self.envelope_coefficients(kind)
+                rows, cols, _ = coeffs.shape
+                spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0)),
+                                       np.array(self.dilation_knots())), (3, 3, 2),
+                                      np.transpose(coeffs, (1, 0, 2)).copy())
+            self._functions[key] = spline
+        return self._functions[key]
+
     def _spline(self, kind: str) -> ca.Function:
-        """The cached surface (2 -> 1), envelope or floor ((x, y, d) 3 -> 1) spline."""
+        """The same spline as a CasADi function (2 -> 1 or 3 -> 1), for symbolic callers."""
         if kind in self._functions:
             return self._functions[kind]
-        x0, y0 = self._coarse_origin()
-        if kind == "surface":
-            coeffs = self._reduced("mean")
-            rows, cols = coeffs.shape
-            knots, degree = [self._knots(cols, x0), self._knots(rows, y0)], [3, 3]
-            flat = coeffs.T.ravel(order="F")  # x fastest
-            point = ca.MX.sym("xy", 2)
-        else:
-            coeffs = self.envelope_coefficients(kind)
-            rows, cols, _ = coeffs.shape
-            knots = [self._knots(cols, x0), self._knots(rows, y0), self.dilation_knots()]
-            degree = [3, 3, 2]
-            flat = np.transpose(coeffs, (1, 0, 2)).ravel(order="F")  # x, then y, then d
-            point = ca.MX.sym("xyd", 3)
-        value = ca.bspline(point, ca.DM(flat), knots, degree, 1, {})
+        spline = self.tensor_spline(kind)
+        flat = spline.coefficients.ravel(order="F")  # first axis fastest, as bspline wants
+        point = ca.MX.sym("p", spline.width)
+        value = ca.bspline(point, ca.DM(flat), [list(t) for t in spline.knots],
+                           list(spline.degrees), 1, {})
         # never_inline: SX graphs call the B-spline as one node (with its own derivatives)
         fun = ca.Function(f"grid_{kind}", [point], [value], {"never_inline": True})
         self._functions[kind] = fun
@@ -217,6 +227,8 @@ class GridTerrain(Terrain):
     def surface(self, xy: Any) -> Any:
         if self.is_flat():
             return _constant(xy, float(self.filled.flat[0]))
+        if isinstance(xy, np.ndarray):
+            return self.tensor_spline("surface")(xy.reshape(-1, 2)).reshape(xy.shape[:-1])
         return _call(self._spline("surface"), xy)
 
     def envelope(self, xy: Any, dilation: Any) -> Any:
@@ -231,10 +243,46 @@ class GridTerrain(Terrain):
         if isinstance(xy, np.ndarray):
             flat = xy.reshape(-1, 2)
             d = np.broadcast_to(np.asarray(dilation, float).reshape(-1), (flat.shape[0],))
-            points = np.column_stack([flat, d])
-            return _call(self._spline(kind), points, 3).reshape(xy.shape[:-1])
+            return self.tensor_spline(kind)(np.column_stack([flat, d])).reshape(xy.shape[:-1])
         d = dilation if isinstance(dilation, (ca.SX, ca.MX)) else ca.DM.ones(1, xy.shape[1]) * dilation
         return _call(self._spline(kind), ca.vertcat(xy, d), 3)
+
+    def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:
+        xy = np.asarray(xy, dtype=float)
+        return self.surface(xy) if kind == "surface" else self._dilated(kind, xy, dilation)
+
+    # -- batched evaluation for the NLP (formulation/terrain_faces.py) -------------------------
+    def batched_faces(self) -> bool:
+        return not self.is_flat()
+
+    def face_derivatives(self, kind: str, points: np.ndarray,
+                         order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        spline = self.tensor_spline("surface" if kind == "surface_gradient" else kind)
+        w = spline.width
+        unit = np.eye(w, dtype=int)
+        # the face's outputs as derivatives of the spline: the gradient's are first derivatives
+        bases = [tuple(unit[a]) for a in range(w)] if kind == "surface_gradient" else [(0,) * w]
+        wanted = {b: None for b in bases}
+        if order >= 1:
+            wanted.update({tuple(np.add(b, unit[a])): None for b in bases for a in range(w)})
+        if order >= 2:
+            wanted.update({tuple(np.add(b, unit[a] + unit[c])): None
+                           for b in bases for a in range(w) for c in range(w)})
+        orders = list(wanted)
+        columns = spline.derivatives(points, orders)
+        col = {o: columns[:, i] for i, o in enumerate(orders)}
+        m, o = points.shape[0], len(bases)
+        value = np.stack([col[b] for b in bases], axis=1)
+        jac = np.zeros((m, o, w))
+        hess = np.zeros((m, o, w, w))
+        for k, b in enumerate(bases):
+            for a in range(w):
+                if order >= 1:
+                    jac[:, k, a] = col[tuple(np.add(b, unit[a]))]
+                for c in range(w):
+                    if order >= 2:
+                        hess[:, k, a, c] = col[tuple(np.add(b, unit[a] + unit[c]))]
+        return value, jac, hess
 
     def gap_step(self) -> float:
         return self.resolution / 2.0
@@ -247,8 +295,5 @@ def _constant(xy: Any, value: float) -> Any:
 
 
 def _call(fun: ca.Function, points: Any, width: int = 2) -> Any:
-    """One mapped spline call for all points: numpy (M, width) or CasADi (width, M)."""
-    if isinstance(points, np.ndarray):
-        flat = points.reshape(-1, width)
-        return np.asarray(fun.map(flat.shape[0])(flat.T)).reshape(points.shape[:-1])
+    """One mapped spline call for CasADi points (width, M)."""
     return fun.map(points.shape[1])(points)

@@ -1,0 +1,115 @@
+"""Batched terrain faces: the numpy B-splines agree with CasADi's, flat regions cost no spline
+evaluation, and the NLP built on Taylor surrogates has the exact derivatives of the inline one."""
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from hopper_planner.formulation import Formulation
+from hopper_planner.initial_guess import build_initial_guess
+from hopper_planner.task import load_task, with_schedule
+from hopper_planner.terrain import GridTerrain
+from hopper_planner.terrain import bspline
+
+GRID = dataclasses.replace(load_task("obstacle").formulation.height_map, max_input_cells=4_000_000)
+
+
+def _rough_map(seed: int = 3, shape=(40, 50)) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    heights = np.zeros(shape)
+    heights[10:25, 20:32] = rng.uniform(0.1, 0.4, (15, 12))
+    return heights
+
+
+def _casadi_derivatives(fun: ca.Function, points: np.ndarray):
+    sym = ca.MX.sym("p", points.shape[1])
+    value = fun(sym)
+    both = ca.Function("d", [sym], [ca.jacobian(value, sym), ca.hessian(value, sym)[0]])
+    jac, hess = zip(*[(np.asarray(j).ravel(), np.asarray(h)) for j, h in (both(p) for p in points)])
+    return np.array(jac), np.array(hess)
+
+
+@pytest.mark.parametrize("kind", ["surface", "envelope", "floor"])
+def test_numpy_splines_match_casadi_bspline_with_derivatives(kind):
+    terrain = GridTerrain(_rough_map(), 0.05, (-1.0, -0.5), GRID)
+    rng = np.random.default_rng(0)
+    x0, x1, y0, y1 = terrain.valid_extent()
+    points = np.column_stack([rng.uniform(x0, x1, 60), rng.uniform(y0, y1, 60)])
+    if kind != "surface":
+        points = np.column_stack([points, rng.uniform(0.0, GRID.max_dilation, 60)])
+    value, jac, hess = terrain.face_derivatives(kind, points, 2)
+    reference = np.asarray(terrain._spline(kind).map(60)(points.T)).ravel()
+    ref_jac, ref_hess = _casadi_derivatives(terrain._spline(kind), points)
+    scale = np.abs(ref_hess).max()
+    assert np.max(np.abs(value[:, 0] - reference)) < 1e-12
+    assert np.max(np.abs(jac[:, 0, :] - ref_jac)) < 1e-10
+    assert np.max(np.abs(hess[:, 0] - ref_hess)) < 1e-10 * max(1.0, scale)
+
+
+def test_surface_gradient_face_is_the_surface_derivative():
+    terrain = GridTerrain(_rough_map(), 0.05, (-1.0, -0.5), GRID)
+    points = np.array([[0.1234, 0.3171], [0.2617, 0.1122], [0.4139, 0.5281]])  # off the knots
+    value, jac, hess = terrain.face_derivatives("surface_gradient", points, 2)
+    s_value, s_jac, s_hess = terrain.face_derivatives("surface", points, 2)
+    assert np.allclose(value, s_jac[:, 0, :], atol=1e-12)
+    assert np.allclose(jac, s_hess[:, 0], atol=1e-10)
+    # third derivatives by central differences of the Hessian
+    h = 1e-5
+    for a in range(2):
+        step = np.zeros(2)
+        step[a] = h
+        up = terrain.face_derivatives("surface", points + step, 2)[2][:, 0]
+        down = terrain.face_derivatives("surface", points - step, 2)[2][:, 0]
+        assert np.allclose(hess[:, :, :, a], (up - down) / (2 * h), atol=1e-4)
+
+
+def test_flat_regions_cost_no_spline_evaluation(monkeypatch):
+    heights = np.zeros((60, 60))
+    heights[40:45, 40:45] = 0.3                       # one block far from the points
+    terrain = GridTerrain(heights, 0.05, (0.0, 0.0), GRID)
+    evaluated = []
+    real = bspline.basis_derivatives
+    monkeypatch.setattr(bspline, "basis_derivatives",
+                        lambda t, p, x, order: evaluated.append(len(x)) or real(t, p, x, order))
+    flat = np.array([[0.5, 0.5, 0.05], [0.8, 1.0, 0.1], [1.2, 0.4, 0.2]])
+    value, jac, hess = terrain.face_derivatives("envelope", flat, 2)
+    assert evaluated == []                            # no basis function was computed
+    assert np.all(value == 0.0) and np.all(jac == 0.0) and np.all(hess == 0.0)
+    near = np.array([[1.98, 2.1]])                    # at the block's wall
+    value, _, _ = terrain.face_derivatives("surface", np.vstack([flat[:, :2], near]), 2)
+    assert sum(evaluated) == 2                        # that one point, two axes
+    assert 0.0 < value[3, 0] < 0.3 and np.all(value[:3, 0] == 0.0)
+
+
+class _InlineGrid(GridTerrain):
+    """The same map, its faces written into the SX graph (the reference derivatives)."""
+
+    def batched_faces(self) -> bool:
+        return False
+
+
+def test_batched_nlp_has_the_inline_nlps_constraints_jacobian_and_hessian():
+    task = with_schedule(load_task("obstacle"), 2, 6)
+    ys, xs = np.mgrid[-2.0:2.0001:0.05, -0.8:0.8001:0.05]
+    heights = np.asarray(task.terrain.height(np.stack([xs, ys], -1)))
+    origin = (-0.8, -2.0)
+    batched = task.replace(terrain=GridTerrain(heights, 0.05, origin, GRID))
+    inline = task.replace(terrain=_InlineGrid(heights, 0.05, origin, GRID))
+    fb, fi = Formulation(batched), Formulation(inline)
+    assert fb.functions.deferred and not fi.functions.deferred
+    x, p = fi.variables.vector(), fi.parameter_vector()
+    g = fi.constraints.vector()
+    rng = np.random.default_rng(1)
+    x0 = build_initial_guess(fi, inline) + 0.01 * rng.standard_normal(fi.variables.size)
+    p0 = fi.parameter_values(inline)
+    lam = rng.standard_normal(g.shape[0])
+    reference_jac = ca.Function("j", [x, p], [ca.jacobian(g, x)])(x0, p0)
+    reference_hess = ca.Function("h", [x, p], [ca.triu(ca.hessian(ca.dot(ca.DM(lam), g), x)[0])])(x0, p0)
+    g_b, jac_b = fb.functions.options["jac_g"](x0, p0)
+    hess_b = fb.functions.options["hess_lag"](x0, p0, 1.0, lam)
+    g_ref = ca.Function("g", [x, p], [g])(x0, p0)
+    assert np.max(np.abs(np.asarray(g_b - g_ref))) < 1e-10
+    assert np.max(np.abs(np.asarray(ca.densify(jac_b - reference_jac)))) < 1e-8
+    assert np.max(np.abs(np.asarray(ca.densify(hess_b - reference_hess)))) < 1e-7
+    assert np.abs(np.asarray(ca.densify(reference_hess))).max() > 1.0   # the terms are there

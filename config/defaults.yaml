@@ -85,12 +85,18 @@ formulation:
     width_max: 1.5                       # ... within this distance is a gap: a flight must cross it
     step: 0.01                           # m between samples along the way (grids: half a cell)
   height_map:
-    max_cells: 22500                     # spline coefficients after cropping and block reduction
+    max_cells: 40000                     # spline coefficients after cropping and block reduction
     max_input_cells: 1000000             # larger maps are refused outright (memory and time bound)
     max_unknown_fraction: 0.5            # share of NaN cells tolerated
     map_margin: 0.3                      # positions stay this far inside a gridded map
+    crop_margin: 1.5                     # m: a task's map is cropped to its start/goal box plus this
+    crop_quantum: 0.5                    # m: crop windows snap to this grid (the node: its own params)
     max_dilation: 1.0                    # m: the envelope spline covers dilations up to this
-    dilation_levels: 8                   # uniform dilation knots (one coarse cell apart), then x1.25
+    dilation_levels: 8                   # uniform dilation knots (dilation_step apart), then x1.25
+    dilation_step: 0.02                  # m (or one spline cell if finer): an envelope at d is
+                                         # made for up to d + 2 steps
+    spline_spacing: 0.025                # m: coarser maps get spline coefficients this fine (within
+                                         # max_cells): the envelope's margin is counted in spline cells
 
 guess:                                   # automatic initial guess ("linearly spaced", Section III)
   flight_clearance: 0.15                 # foot arc apex above the highest envelope point on its way

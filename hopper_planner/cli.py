@@ -1,4 +1,5 @@
-"""Command line: ``hopper-plan TASK [--out plan.json] [--validate] [--plot DIR]`` and
+"""Command line: ``hopper-plan TASK [--out plan.json] [--validate] [--plot DIR]``,
+``hopper-plan TASK --export-height-map FILE.npy --resolution R`` and
 ``hopper-validate PLAN.json [--task TASK]``.
 
 TASK is a shipped task name (obstacle, gap, somersault) or a path to a task file. Errors in the
@@ -75,6 +76,25 @@ def validation_table(task_name: str, verdict: Verdict) -> str:
     return f"validation: {verdict.summary().splitlines()[0]}\n{table}\nchecks:\n{checks}"
 
 
+def export_height_map(task: Task, path: Path, resolution: float) -> str:
+    """Write the task's sharp terrain over its start/goal box plus the crop margin as a .npy
+    grid; returns the task-file lines that plan on it."""
+    from hopper_planner.terrain.height_map import sample_terrain
+
+    options = task.formulation.height_map
+    ends = np.array([task.initial.com[:2], task.goal.com[:2]])
+    reach = options.crop_margin + options.map_margin
+    lo = np.floor((ends.min(axis=0) - reach) / resolution) * resolution
+    hi = np.ceil((ends.max(axis=0) + reach) / resolution) * resolution
+    grid = sample_terrain(task.terrain, resolution, (lo[0], hi[0]), (lo[1], hi[1]))
+    np.save(path, grid.heights)
+    rows, cols = grid.heights.shape
+    return (f"height map written to {path}: {rows} x {cols} cells of {resolution} m from "
+            f"({grid.origin[0]:.4f}, {grid.origin[1]:.4f})\nin a task file:\nterrain:\n"
+            f"  height_map: {{file: {path.name}, resolution: {resolution}, "
+            f"origin: [{grid.origin[0]:.4f}, {grid.origin[1]:.4f}]}}")
+
+
 def _fail(prog: str, message: str, code: int) -> int:
     print(f"{prog}: error: {message}", file=sys.stderr)
     return code
@@ -88,9 +108,16 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--validate", action="store_true",
                         help="re-integrate the plan and compare with the paper")
     parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    parser.add_argument("--export-height-map", type=Path, metavar="FILE.npy",
+                        help="write the task's terrain as a gridded height map and exit")
+    parser.add_argument("--resolution", type=float, default=0.05,
+                        help="cell size of --export-height-map (m, default 0.05)")
     args = parser.parse_args(argv)
     try:
         task = load_task(args.task)
+        if args.export_height_map:
+            print(export_height_map(task, args.export_height_map, args.resolution))
+            return 0
         plan = Planner(cache_size=1).plan(task)
         task = concrete_task(task, plan)
     except SolveError as error:

@@ -53,6 +53,8 @@ class ClearanceOptions:
 @dataclass(frozen=True)
 class HeightMapOptions(GridOptions):
     map_margin: float = field(metadata=spec(ge=0.0))
+    crop_margin: float = field(metadata=spec(ge=0.0))
+    crop_quantum: float = field(metadata=spec(gt=0.0))
 
 
 @dataclass(frozen=True)

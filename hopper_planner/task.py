@@ -228,11 +228,13 @@ class Task:
         return dataclasses.replace(self, **changes)
 
 
-def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = None) -> Task:
+def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = None,
+                   base_dir: Optional[Path] = None) -> Task:
     """Parse a task dictionary (merged over the defaults) and check it; raises TaskError.
 
     With `terrain` given (a height map, or a terrain object to reuse across tasks so that the
-    compiled NLP can be reused), the ``terrain`` section is not needed and not used.
+    compiled NLP can be reused), the ``terrain`` section is not needed and not used. A
+    ``terrain.height_map`` file is found from `base_dir` (the task file's folder).
     """
     if not isinstance(data, dict):
         raise TaskError("(top level)", f"a task must be a mapping of sections, got {type(data).__name__}")
@@ -241,7 +243,9 @@ def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = N
     if terrain is not None:
         merged["terrain"] = {"ground_height": 0.0, "features": []}
     parsed: TaskFile = parse(TaskFile, merged)
-    if terrain is None:
+    if terrain is None and parsed.terrain.height_map is not None:
+        terrain = _grid_terrain(parsed, base_dir)
+    elif terrain is None:
         terrain = feature_terrain(parsed.terrain, parsed.formulation.terrain_smoothing,
                                   parsed.formulation.gap_detection, "terrain")
     fields = {f.name: getattr(parsed, f.name) for f in dataclasses.fields(TaskFile)}
@@ -249,6 +253,21 @@ def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = N
     task = Task(**fields)
     check_task(task)
     return task
+
+
+def _grid_terrain(parsed: "TaskFile", base_dir: Optional[Path]) -> Terrain:
+    """A task file's gridded terrain, by the planner node's path: on the map, cropped,
+    smoothed (terrain/height_map.py)."""
+    from hopper_planner.terrain.height_map import load_height_map, planning_terrain
+
+    if parsed.terrain.features:
+        raise TaskError("terrain.features", "a terrain is either features or a height_map, "
+                        "not both")
+    options = parsed.formulation.height_map
+    grid = load_height_map(parsed.terrain.height_map, base_dir, "terrain.height_map", options)
+    return planning_terrain(grid, np.asarray(parsed.initial.com[:2]), np.asarray(parsed.goal.com[:2]),
+                            options, options.map_margin, options.crop_margin,
+                            options.crop_quantum, parsed.formulation.gap_detection)
 
 
 def load_task(name_or_path: str) -> Task:
@@ -261,7 +280,7 @@ def load_task(name_or_path: str) -> Task:
         data = resources.load_yaml(path)
     except yaml.YAMLError as error:
         raise TaskError("", f"{path}: malformed YAML: {error}".replace("\n", " ")) from None
-    return task_from_dict(data, Path(path).stem)
+    return task_from_dict(data, Path(path).stem, base_dir=Path(path).parent)
 
 
 def check_task(task: Task) -> None:

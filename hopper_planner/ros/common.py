@@ -16,6 +16,7 @@ from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError, TaskError
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.conversions import HeightGrid
+from hopper_planner.terrain.height_map import crop_grid, require_on_map  # noqa: F401 (used by the nodes)
 from hopper_planner.schema import merge
 from hopper_planner.terrain import GridTerrain, Terrain
 from hopper_planner.terrain.base import GapDetection
@@ -179,33 +180,6 @@ def check_frame(frame: str, expected: str, what: str) -> Optional[str]:
     if frame != expected:
         return f"{what} is in frame '{frame}', but the planner plans in '{expected}'"
     return None
-
-
-def crop_grid(grid: HeightGrid, points_xy: np.ndarray, margin: float, quantum: float) -> HeightGrid:
-    """The part of `grid` covering the points' bounding box plus margin, snapped outward to
-    `quantum` so that nearby requests crop the same window."""
-    lo = np.floor((points_xy.min(axis=0) - margin) / quantum) * quantum
-    hi = np.ceil((points_xy.max(axis=0) + margin) / quantum) * quantum
-    rows, cols = grid.heights.shape
-    res = grid.resolution
-    c0 = int(np.clip(np.floor((lo[0] - grid.origin[0]) / res), 0, cols - 1))
-    c1 = int(np.clip(np.ceil((hi[0] - grid.origin[0]) / res), 0, cols - 1))
-    r0 = int(np.clip(np.floor((lo[1] - grid.origin[1]) / res), 0, rows - 1))
-    r1 = int(np.clip(np.ceil((hi[1] - grid.origin[1]) / res), 0, rows - 1))
-    return HeightGrid(heights=grid.heights[r0:r1 + 1, c0:c1 + 1], resolution=res,
-                      origin=(grid.origin[0] + c0 * res, grid.origin[1] + r0 * res))
-
-
-def require_on_map(grid: HeightGrid, points: dict[str, np.ndarray], margin: float) -> None:
-    """Raise TaskError naming the point that lies off the map (or within margin of its edge)."""
-    rows, cols = grid.heights.shape
-    x0, y0 = grid.origin
-    x1, y1 = x0 + (cols - 1) * grid.resolution, y0 + (rows - 1) * grid.resolution
-    for key, (x, y) in points.items():
-        if not (x0 + margin <= x <= x1 - margin and y0 + margin <= y <= y1 - margin):
-            raise TaskError(key, f"({x:.3f}, {y:.3f}) is off the height map, which covers "
-                            f"x in [{x0:.3f}, {x1:.3f}], y in [{y0:.3f}, {y1:.3f}] (positions "
-                            f"must stay {margin} m inside)")
 
 
 class TerrainCache:

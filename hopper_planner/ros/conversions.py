@@ -19,6 +19,7 @@ from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOF
                                  MultiDOFJointTrajectoryPoint)
 from visualization_msgs.msg import Marker, MarkerArray
 
+from hopper_planner.terrain.height_map import HeightGrid  # noqa: F401  (the core's grid)
 from hopper_planner import quaternion as Q
 from hopper_planner.plan import Plan, SolverStats
 
@@ -54,15 +55,6 @@ def stamp_key(stamp: Time) -> tuple[int, int]:
 
 
 # -- height map <-> PointCloud2 ---------------------------------------------------------------
-
-@dataclass
-class HeightGrid:
-    """heights[iy, ix] at x = origin[0] + ix * resolution, y = origin[1] + iy * resolution."""
-
-    heights: np.ndarray
-    resolution: float
-    origin: tuple[float, float]
-
 
 def grid_to_pointcloud(grid: HeightGrid, header: Header) -> PointCloud2:
     """An organised cloud (rows along y, columns along x) of float32 x, y, z; NaN = unknown."""

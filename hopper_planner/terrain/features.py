@@ -209,9 +209,9 @@ FEATURE_TYPES: dict[str, type] = {"ridge": Ridge, "gap": Gap, "block": Block, "s
 class TerrainSpec:
     """The ``terrain`` section of a task file."""
 
-    ground_height: float
+    ground_height: float = 0.0
     features: list[dict] = field(default_factory=list)
-    height_map: Optional[dict] = None  # a gridded map instead (terrain/grid_file.py)
+    height_map: Optional[dict] = None  # a gridded map instead (terrain/height_map.py)
 
 
 @dataclass(frozen=True)

@@ -35,10 +35,8 @@ from hopper_planner.errors import TerrainError
 from hopper_planner.schema import spec
 from hopper_planner.terrain.base import GapDetection, Terrain
 from hopper_planner.terrain.bspline import TensorSpline
-
-_SPLINE_REACH = 2.5  # coarse cells, per axis: a cubic B-spline mixes nodes within 2 cells,
-                     # and a block-reduced cell covers half a cell around its centre
-
+from hopper_planner.terrain.grid_envelope import (SplineLattice, envelope_levels, spline_lattice,
+                                                  surface_coefficients)
 
 @dataclass(frozen=True)
 class GridOptions:
@@ -49,6 +47,8 @@ class GridOptions:
     max_input_cells: int = field(metadata=spec(gt=0))
     max_dilation: float = field(metadata=spec(gt=0.0))
     dilation_levels: int = field(metadata=spec(ge=2))
+    dilation_step: float = field(metadata=spec(gt=0.0))
+    spline_spacing: float = field(metadata=spec(gt=0.0))
 
 
 def _fill_unknown(heights: np.ndarray) -> np.ndarray:
@@ -58,16 +58,6 @@ def _fill_unknown(heights: np.ndarray) -> np.ndarray:
         return heights
     index = ndimage.distance_transform_edt(unknown, return_distances=False, return_indices=True)
     return heights[tuple(index)]
-
-
-def _block_reduce(heights: np.ndarray, factor: int, how: str) -> np.ndarray:
-    """Blocks of factor x factor cells to one: their max, min or mean."""
-    rows = -(-heights.shape[0] // factor) * factor
-    cols = -(-heights.shape[1] // factor) * factor
-    padded = np.pad(heights, ((0, rows - heights.shape[0]), (0, cols - heights.shape[1])),
-                    mode="edge")
-    blocks = padded.reshape(rows // factor, factor, cols // factor, factor)
-    return {"max": blocks.max, "min": blocks.min, "mean": blocks.mean}[how](axis=(1, 3))
 
 
 def check_heights(heights: np.ndarray, resolution: float, origin: tuple[float, float],
@@ -119,17 +109,18 @@ class GridTerrain(Terrain):
         x0, y0 = self.origin
         return (x0, x0 + (cols - 1) * self.resolution, y0, y0 + (rows - 1) * self.resolution)
 
-    def _factor(self) -> int:
-        return max(1, int(np.ceil(np.sqrt(self.filled.size / self.options.max_cells))))
+    def lattice(self) -> SplineLattice:
+        """Where the spline coefficients sit (built once): finer than the map when it is
+        coarser than ``spline_spacing`` and small enough, block-reduced when it is large."""
+        if "lattice" not in self._functions:
+            self._functions["lattice"] = spline_lattice(self.shape, self.resolution, self.origin,
+                                                        self.options)
+        return self._functions["lattice"]
 
     @property
     def coarse_resolution(self) -> float:
-        return self.resolution * self._factor()
-
-    def _coarse_origin(self) -> tuple[float, float]:
-        """Centre of the first reduced block."""
-        shift = (self._factor() - 1) / 2.0 * self.resolution
-        return (self.origin[0] + shift, self.origin[1] + shift)
+        """Spacing of the spline coefficients (m)."""
+        return self.lattice().spacing
 
     def _knots(self, n: int, first: float) -> list[float]:
         """Uniform cubic knots for n coefficients whose basis functions centre on the nodes
@@ -139,9 +130,10 @@ class GridTerrain(Terrain):
 
     def valid_extent(self) -> tuple[float, float, float, float]:
         """Where the splines are defined (inside their knot range) and the map is real."""
-        rows, cols = self._reduced("mean").shape
-        x0, y0 = self._coarse_origin()
-        r = self.coarse_resolution
+        grid = self.lattice()
+        rows, cols = grid.shape
+        x0, y0 = grid.origin
+        r = grid.spacing
         ex = self.extent()
         return (max(ex[0], x0 + r), min(ex[1], x0 + (cols - 2) * r),
                 max(ex[2], y0 + r), min(ex[3], y0 + (rows - 2) * r))
@@ -161,15 +153,14 @@ class GridTerrain(Terrain):
         return ndimage.map_coordinates(self.filled, [fy.ravel(), fx.ravel()], order=1,
                                        mode="nearest").reshape(fx.shape)
 
-    def _reduced(self, how: str) -> np.ndarray:
-        return _block_reduce(self.filled, self._factor(), how)
-
     def dilation_knots(self) -> list[float]:
-        """Knots of the quadratic spline along the dilation: uniform (one coarse cell)
-        near zero, then growing geometrically to max_dilation; clamped at both ends."""
+        """Knots of the quadratic spline along the dilation: uniform (``dilation_step``, or
+        one coarse cell if finer) near zero, then growing geometrically to max_dilation;
+        clamped at both ends. A value at d mixes levels made for up to two steps more, so
+        the step is what the foot's small dilations pay."""
         levels = self.options.dilation_levels
         top = self.options.max_dilation
-        step = self.coarse_resolution
+        step = min(self.coarse_resolution, self.options.dilation_step)
         inner = list(step * np.arange(1, levels + 1))
         while inner[-1] < top:
             inner.append(min(top, inner[-1] * 1.25))
@@ -177,27 +168,21 @@ class GridTerrain(Terrain):
         return [0.0, 0.0, 0.0] + inner + [top, top, top]
 
     def envelope_coefficients(self, kind: str = "envelope") -> np.ndarray:
-        """(rows, cols, levels) coefficients of the envelope (maxima) or the floor (minima),
-        by construction (module docstring)."""
-        top = kind == "envelope"
-        coarse = self._reduced("max" if top else "min")
+        """(rows, cols, levels) coefficients of the envelope or the floor, by construction
+        (terrain/grid_envelope.py); level l serves dilations below knot l + 3."""
         knots = self.dilation_knots()
-        reach = _SPLINE_REACH + self.resolution / self.coarse_resolution
-        filt = ndimage.maximum_filter if top else ndimage.minimum_filter
-        out = []
-        for level in range(len(knots) - 3):
-            radius = knots[level + 3] / self.coarse_resolution + reach
-            half = int(np.ceil(radius - 1e-9))
-            out.append(filt(coarse, size=2 * half + 1, mode="nearest"))
-        return np.stack(out, axis=-1)
+        dilations = [knots[level + 3] for level in range(len(knots) - 3)]
+        return envelope_levels(self.filled, self.resolution, self.lattice(), dilations,
+                               upper=kind == "envelope")
 
     def tensor_spline(self, kind: str) -> TensorSpline:
         """The surface (x, y) or the envelope / floor (x, y, d) spline, built once."""
         key = "tensor_" + kind
         if key not in self._functions:
-            x0, y0 = self._coarse_origin()
+            grid = self.lattice()
+            x0, y0 = grid.origin
             if kind == "surface":
-                coeffs = self._reduced("mean")
+                coeffs = surface_coefficients(self.filled, self.resolution, grid)
                 rows, cols = coeffs.shape
                 spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0))),
                                       (3, 3), coeffs.T.copy())

@@ -14,6 +14,7 @@ simulated motion tracking the plan and reaching the goal.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Optional
 
@@ -285,8 +286,21 @@ def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOpti
     return out
 
 
-def validate(task: Task, plan: Plan, opt: ValidationOptions) -> Verdict:
-    """Re-integrate `plan` from `task`'s initial state and run every check."""
+def validate(task: Task, plan: Plan, opt: ValidationOptions,
+             map_uncertainty: Optional[float] = None) -> Verdict:
+    """Re-integrate `plan` from `task`'s initial state and run every check.
+
+    `map_uncertainty` (m): how well the map the plan was made on knows the ground — a foot
+    cannot be placed closer to the truth than that, so the contact and penetration tolerances
+    grow by it. Default: the task's terrain's own (zero for analytic terrain, a sensed map's
+    noise allowance); a plan made on a grid and checked against the terrain the grid was
+    sensed from passes the grid's."""
+    if map_uncertainty is None:
+        map_uncertainty = task.terrain.height_uncertainty()
+    if map_uncertainty > 0.0:
+        opt = dataclasses.replace(
+            opt, contact_height_tolerance=opt.contact_height_tolerance + map_uncertainty,
+            penetration_tolerance=opt.penetration_tolerance + map_uncertainty)
     sim = simulate(task.robot, task.initial, plan, opt.simulation(), torque="foot")
     replay = simulate(task.robot, task.initial, plan, opt.simulation(), torque="replay")
     metrics = compute_metrics(task, plan, sim, replay)

@@ -4,6 +4,9 @@ import pytest
 
 import dataclasses
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from hopper_planner.errors import TerrainError
 from hopper_planner.task import load_task
 from hopper_planner.terrain import Block, FeatureTerrain, Gap, GridTerrain, Ridge, Slope
@@ -134,8 +137,60 @@ def test_oversized_grid_rejected_and_large_grid_reduced():
     with pytest.raises(TerrainError, match="limit"):
         GridTerrain(np.zeros((101, 100)), 0.01, (0.0, 0.0), small)
     terrain = GridTerrain(np.zeros((90, 90)), 0.01, (0.0, 0.0), small)
-    assert terrain._factor() == 5  # 8100 cells block-reduced to at most 400 coefficients
+    assert terrain.lattice().down == 5  # 8100 cells block-reduced to at most 400 coefficients
     assert np.allclose(terrain.envelope(np.array([[0.4, 0.4]]), 0.05), 0.0)
+
+
+def test_coarse_maps_get_a_finer_spline_lattice_within_the_cell_limit():
+    coarse = GridTerrain(np.zeros((30, 40)), 0.1, (0.0, 0.0), GRID)
+    assert coarse.lattice().up == 4 and coarse.coarse_resolution == pytest.approx(0.025)
+    assert coarse.lattice().shape == (29 * 4 + 1, 39 * 4 + 1)
+    limited = GridTerrain(np.zeros((30, 40)), 0.1, (0.0, 0.0),
+                          dataclasses.replace(GRID, max_cells=10_000))
+    assert limited.lattice().up == 2     # 4 x 4 per cell would be 18,213 coefficients
+    fine = GridTerrain(np.zeros((30, 40)), 0.02, (0.0, 0.0), GRID)
+    assert fine.lattice().up == 1 and fine.lattice().down == 1
+
+
+def test_envelope_is_far_tighter_than_square_max_filters_at_a_ridge():
+    """The envelope's reach beyond the dilation at a ridge: about a map cell and 2.7 lattice
+    spacings (terrain/grid_envelope.py), not the 5-8 cells of square max filters."""
+    ys, xs = np.mgrid[-1.5:1.5001:0.1, -1.0:1.0001:0.1]
+    heights = np.maximum(0.0, 0.55 * (1.0 - np.abs(ys) / 0.1))      # the obstacle task's ridge
+    terrain = GridTerrain(heights, 0.1, (-1.0, -1.5), GRID)
+    y = np.linspace(-1.0, 1.0, 2001)
+    points = np.column_stack([np.zeros_like(y), y])
+    d = 0.05
+    above = y[terrain.envelope(points, d) > 0.01]
+    # the sharp (bilinear) ridge reaches 1 cm within |y| < 0.1 - 0.002; dilated by d: + d
+    assert above.max() < 0.1 + d + terrain.envelope_reach() + 0.02
+    assert above.max() < 0.35                        # square max filters: 0.84 m here
+
+
+def test_noise_level_is_estimated_from_the_map():
+    rng = np.random.default_rng(4)
+    ys, xs = np.mgrid[0:3:0.05, 0:2:0.05]
+    slope = 0.3 * xs + 0.1 * ys
+    slope[:, 20:] += 0.25                            # a step: few cells, no noise
+    clean = GridTerrain(slope, 0.05, (0.0, 0.0), GRID)
+    assert clean.noise_level() < 1e-9 and not clean.is_noisy()
+    for sigma in (0.005, 0.01, 0.02):
+        noisy = GridTerrain(slope + rng.normal(0.0, sigma, slope.shape), 0.05, (0.0, 0.0), GRID)
+        assert noisy.noise_level() == pytest.approx(sigma, rel=0.15)
+        assert noisy.is_noisy()
+
+
+def test_noisy_maps_get_a_denoised_surface_and_a_noise_allowance():
+    rng = np.random.default_rng(5)
+    flat = np.zeros((60, 60))
+    noisy = GridTerrain(flat + rng.normal(0.0, 0.01, flat.shape), 0.05, (0.0, 0.0), GRID)
+    points = rng.uniform(0.5, 2.4, (500, 2))
+    assert np.std(noisy.surface(points)) < 0.002    # the foot lands on the ground, not the noise
+    assert noisy.landing_allowance(0.0) == pytest.approx(
+        GRID.noise_allowance * noisy.noise_level())
+    clean = GridTerrain(flat, 0.05, (0.0, 0.0), GRID)
+    assert clean.landing_allowance(0.0) == 0.0
+    assert clean.landing_allowance(0.5) == pytest.approx(0.5 * clean.envelope_reach())
 
 
 def test_normal_frame_of_a_slope():
@@ -291,3 +346,79 @@ def test_section_along_an_offset_diagonal_way_finds_each_climb_largest_first():
         assert s_from < s_wall < s_to and s_to - s_from < 0.3
     ramp = FeatureTerrain(0.0, [Slope("slope", "y", 0.0, 2.0, 1.0)], SMOOTHING)
     assert np.allclose(_slope(ramp, np.array([[0.3, 1.0], [-2.0, 0.7]]), 0.01), 0.5)
+
+
+@st.composite
+def random_maps(draw):
+    """Random sensed maps: a resolution, steps and blocks of random heights, noise."""
+    res = draw(st.sampled_from([0.02, 0.05, 0.1]))
+    rows, cols = draw(st.integers(8, 24)), draw(st.integers(8, 24))
+    seed = draw(st.integers(0, 2 ** 16))
+    rng = np.random.default_rng(seed)
+    heights = np.zeros((rows, cols))
+    for _ in range(draw(st.integers(1, 4))):
+        r0, c0 = rng.integers(0, rows - 2), rng.integers(0, cols - 2)
+        heights[r0:r0 + rng.integers(1, 6), c0:c0 + rng.integers(1, 6)] += rng.uniform(-0.5, 0.8)
+    heights += rng.normal(0.0, draw(st.sampled_from([0.0, 0.005, 0.02])), heights.shape)
+    return GridTerrain(heights, res, (float(rng.uniform(-1, 1)), float(rng.uniform(-1, 1))), GRID)
+
+
+class _CellExtreme:
+    """A map read as its cells' highest (or lowest) corners — the envelope's stated premise
+    (terrain/grid_envelope.py), stronger than the bilinear interpolation."""
+
+    def __init__(self, terrain, reduce):
+        self.t, self.reduce = terrain, reduce
+
+    def height(self, xy):
+        t = self.t
+        rows, cols = t.shape
+        fx = np.clip((xy[..., 0] - t.origin[0]) / t.resolution, 0.0, cols - 1.0)
+        fy = np.clip((xy[..., 1] - t.origin[1]) / t.resolution, 0.0, rows - 1.0)
+        ix = np.minimum(np.floor(fx).astype(int), cols - 2)
+        iy = np.minimum(np.floor(fy).astype(int), rows - 2)
+        h = t.filled
+        corners = [h[iy, ix], h[iy, ix + 1], h[iy + 1, ix], h[iy + 1, ix + 1]]
+        return self.reduce(np.stack(corners), axis=0)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None)
+@given(terrain=random_maps(), dilation=st.floats(0.0, 0.6), seed=st.integers(0, 1000))
+def test_envelope_and_floor_bound_the_dilated_map_on_fine_samples(terrain, dilation, seed):
+    """Hypothesis: on random maps, at random points and dilations (between the dilation
+    spline's knots too), the envelope is never below the highest cell corner within the disk
+    (so never below the bilinear map either) and the floor never above the lowest — sampled
+    finely (41 x 41 offsets per disk)."""
+    x0, x1, y0, y1 = terrain.valid_extent()
+    rng = np.random.default_rng(seed)
+    points = np.column_stack([rng.uniform(x0, x1, 60), rng.uniform(y0, y1, 60)])
+    d = max(dilation, 1e-3)
+    highest = _dilated_sharp(_CellExtreme(terrain, np.max), points, d, n=41)
+    lowest = _dilated_sharp(_CellExtreme(terrain, np.min), points, d, n=41, reduce=np.min)
+    assert np.all(terrain.envelope(points, d) >= highest - 1e-9)
+    assert np.all(terrain.floor(points, d) <= lowest + 1e-9)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True, database=None)
+@given(terrain=random_maps(), level=st.integers(0, 12), seed=st.integers(0, 1000))
+def test_each_envelope_level_alone_bounds_its_dilation(terrain, level, seed):
+    """The spatial construction without the dilation spline's slack: level l's 2-D spline is
+    never below the highest cell corner within its dilation (knot l + 3) on fine samples, and
+    the floor's never above the lowest."""
+    from hopper_planner.terrain.bspline import TensorSpline
+
+    knots = terrain.dilation_knots()
+    level = min(level, len(knots) - 4)
+    d = knots[level + 3]
+    grid = terrain.lattice()
+    kx = np.array(terrain._knots(grid.shape[1], grid.origin[0]))
+    ky = np.array(terrain._knots(grid.shape[0], grid.origin[1]))
+    x0, x1, y0, y1 = terrain.valid_extent()
+    rng = np.random.default_rng(seed)
+    points = np.column_stack([rng.uniform(x0, x1, 80), rng.uniform(y0, y1, 80)])
+    for kind, reduce in (("envelope", np.max), ("floor", np.min)):
+        coeffs = terrain.envelope_coefficients(kind)[:, :, level]
+        spline = TensorSpline((kx, ky), (3, 3), coeffs.T.copy())
+        target = _dilated_sharp(_CellExtreme(terrain, reduce), points, d, n=41, reduce=reduce)
+        sign = 1.0 if kind == "envelope" else -1.0
+        assert np.all(sign * (spline(points) - target) >= -1e-9), kind

@@ -38,12 +38,6 @@ import casadi as ca
 from hopper_planner.formulation.context import NlpContext
 
 
-def landing_flatness(task) -> float:
-    """How far the ground around a foothold may leave its tangent plane: the configured
-    flatness, plus the map's own noise where the terrain reports one (a sensed grid)."""
-    return task.formulation.clearance.landing_flatness + task.terrain.flatness_allowance()
-
-
 def travel(a, b, smoothing: float):
     """Horizontal distance between two points, smoothed at zero (a differentiable norm)."""
     return ca.sqrt(ca.sumsqr(b[:2] - a[:2]) + smoothing * smoothing)
@@ -96,9 +90,11 @@ def build(nlp: NlpContext) -> None:
         slope = ca.sqrt(ca.sum1(gradient * gradient) + opt.travel_smoothing ** 2)
         rise = _envelope(nlp, xy, [d[j] for j in range(d.shape[1])], knots_at) - surface - slope * d
         drop = surface - slope * d - nlp.faces.floor(xy, d)
-        flat = landing_flatness(t)
+        # a sensed map's noise and envelope reach are allowed on top (terrain.landing_allowance)
+        extra = t.terrain.landing_allowance(slope)
         for j, k in enumerate(knots_at):
-            C.add("landing_flatness", ca.vertcat(rise[j], drop[j]), -ca.inf, flat, k)
+            C.add("landing_flatness", ca.vertcat(rise[j], drop[j]) - extra[j], -ca.inf,
+                  opt.landing_flatness, k)
 
     # the body sphere during every interval
     points, dilations, knots = [], [], []

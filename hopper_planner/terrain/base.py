@@ -98,10 +98,15 @@ class Terrain(abc.ABC):
         """The largest dilation the envelope is valid for (None: any)."""
         return None
 
-    def flatness_allowance(self) -> float:
-        """Extra landing flatness this terrain needs (m): zero for exact terrain; a sensed map
-        adds its noise."""
+    def height_uncertainty(self) -> float:
+        """How well these heights know the ground (m): zero for exact terrain."""
         return 0.0
+
+    def landing_allowance(self, slope: Any) -> Any:
+        """Extra landing flatness (m) this terrain's faces need at a foothold of surface slope
+        `slope` (numpy or CasADi): zero for exact terrain; a sensed map adds its noise and the
+        reach of its envelope beyond the dilation, which a slope turns into height."""
+        return 0.0 * slope
 
     def is_flat(self) -> bool:
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""

@@ -5,22 +5,21 @@ y = origin[1] + iy * resolution (square cells; rows along y). NaN marks unknown 
 
 - sharp terrain: bilinear interpolation of the cells (unknown cells filled from the nearest
   known one), constant beyond the edges;
-- surface: the cubic B-spline whose coefficients are the cell heights (a smoothing spline
-  without ringing: each value is a convex combination of nearby heights, exact on flat ground);
-- floor(d): the same with minima (a lower bound of the terrain's minimum over the disk);
-- envelope(d): a tensor B-spline over (x, y, d) — cubic in x and y, quadratic in the dilation
-  d — whose coefficients are max-filtered heights, so that it cannot dip below the sharp
-  terrain dilated by d, for any d up to ``max_dilation`` (d may be a CasADi expression: the
-  clearance dilation grows with the motion between knots). Why it cannot: a spline value at p
-  mixes coefficients of nodes within 2 cells of p (per axis), a bilinear value mixes cells
-  within one cell, so a coefficient that is the maximum over a square of half-width
-  d + 2.5 coarse cells + one input cell around its node bounds every height the dilated
-  terrain can take near p; along d, coefficient l is used only for d below knot l + 3 and is
-  filtered with that dilation.
-Large maps are cropped to a region of interest and block-reduced (mean for the surface, max for
-the envelope) to at most ``max_cells`` spline coefficients, bounding memory and build time; a
-reduced cell sits at the centre of its block (no half-cell shift). A map of one height is
-flat: its faces are that constant, with no spline at all.
+- surface: the cubic B-spline whose coefficients are the map at the spline lattice's nodes
+  (terrain/grid_envelope.py: finer than a coarse map, block means of a large one) — a smoothing
+  spline without ringing, exact on flat ground and planes. On a noisy map (its noise estimated
+  from the map itself, :meth:`GridTerrain.noise_level`) the heights are first smoothed by a
+  Gaussian of ``surface_smoothing`` cells: the foot lands on the ground, not on the noise;
+- envelope(d) / floor(d): tensor B-splines over (x, y, d) — cubic in x and y, quadratic in the
+  dilation d — never below (above) the map's highest (lowest) height within d, for any d up
+  to ``max_dilation``, by construction (terrain/grid_envelope.py). d may be a CasADi
+  expression: the clearance dilation grows with the motion between knots;
+- landing: a foothold's ground may leave the tangent plane by the envelope's reach beyond d
+  times the slope (a slope is a foothold) plus ``noise_allowance`` noise deviations
+  (:meth:`GridTerrain.landing_allowance`).
+In the NLP the faces are evaluated in batches (formulation/terrain_faces.py, numpy splines of
+terrain/bspline.py); the CasADi ``bspline`` functions here serve symbolic callers. A map of one
+height is flat: its faces are that constant, with no spline at all.
 """
 from __future__ import annotations
 
@@ -49,6 +48,9 @@ class GridOptions:
     dilation_levels: int = field(metadata=spec(ge=2))
     dilation_step: float = field(metadata=spec(gt=0.0))
     spline_spacing: float = field(metadata=spec(gt=0.0))
+    noise_threshold: float = field(metadata=spec(ge=0.0))
+    noise_allowance: float = field(metadata=spec(ge=0.0))
+    surface_smoothing: float = field(metadata=spec(ge=0.0))
 
 
 def _fill_unknown(heights: np.ndarray) -> np.ndarray:
@@ -138,6 +140,41 @@ class GridTerrain(Terrain):
         return (max(ex[0], x0 + r), min(ex[1], x0 + (cols - 2) * r),
                 max(ex[2], y0 + r), min(ex[3], y0 + (rows - 2) * r))
 
+    def noise_level(self) -> float:
+        """The map's noise (m), estimated from the map: the robust spread (1.4826 x median
+        absolute deviation) of second differences along both axes, over √6 — the second
+        difference of independent noise of deviation σ has deviation σ√6, while planes give
+        zero and walls are too few to move a median. Zero on clean maps."""
+        if "noise" not in self._functions:
+            h = self.raw
+            second = np.concatenate([(h[:, :-2] - 2 * h[:, 1:-1] + h[:, 2:]).ravel(),
+                                     (h[:-2, :] - 2 * h[1:-1, :] + h[2:, :]).ravel()])
+            second = second[np.isfinite(second)]
+            spread = 1.4826 * np.median(np.abs(second - np.median(second))) if second.size else 0.0
+            self._functions["noise"] = float(spread / np.sqrt(6.0))
+        return self._functions["noise"]
+
+    def is_noisy(self) -> bool:
+        return self.noise_level() > self.options.noise_threshold
+
+    def envelope_reach(self) -> float:
+        """How far beyond the dilation the envelope (and floor) may look (m): the node square
+        r/√2, a cell's diagonal (the cell maximum), two lattice diagonals (the coefficient
+        window) — terrain/grid_envelope.py."""
+        r = self.coarse_resolution
+        cell = self.resolution * self.lattice().down
+        return r / np.sqrt(2.0) + np.sqrt(2.0) * max(self.resolution, cell) + 2.0 * np.sqrt(2.0) * r
+
+    def height_uncertainty(self) -> float:
+        """``noise_allowance`` noise deviations: a denoised foothold is that close to the
+        ground (coarse maps of curved ground show their interpolation error as noise too)."""
+        return self.options.noise_allowance * self.noise_level()
+
+    def landing_allowance(self, slope: Any) -> Any:
+        """On a plane of slope g the envelope stands up to g x reach above the plane and the
+        floor as far below, and noise adds ``noise_allowance`` deviations either way."""
+        return self.height_uncertainty() + self.envelope_reach() * slope
+
     def max_dilation(self) -> Optional[float]:
         return self.options.max_dilation
 
@@ -182,7 +219,11 @@ class GridTerrain(Terrain):
             grid = self.lattice()
             x0, y0 = grid.origin
             if kind == "surface":
-                coeffs = surface_coefficients(self.filled, self.resolution, grid)
+                heights = self.filled
+                if self.is_noisy():  # the surface the foot lands on: the map without its noise
+                    heights = ndimage.gaussian_filter(heights, self.options.surface_smoothing,
+                                                      mode="nearest")
+                coeffs = surface_coefficients(heights, self.resolution, grid)
                 rows, cols = coeffs.shape
                 spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0))),
                                       (3, 3), coeffs.T.copy())

@@ -83,7 +83,7 @@ def section(task: "Task", resolution: float, dilation: Optional[float] = None) -
     d = clearance.foot_radius if dilation is None else dilation
     surface = terrain.numeric("surface", xy)
     slope = _slope(terrain, xy, resolution)
-    allowed = clearance.landing_flatness + terrain.flatness_allowance()
+    allowed = clearance.landing_flatness + terrain.landing_allowance(slope)
     flat = ((terrain.numeric("envelope", xy, d) - surface - slope * d <= allowed)
             & (surface - slope * d - terrain.numeric("floor", xy, d) <= allowed)
             & (slope <= task.robot.friction_coefficient))

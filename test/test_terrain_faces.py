@@ -69,16 +69,17 @@ def test_flat_regions_cost_no_spline_evaluation(monkeypatch):
     heights[40:45, 40:45] = 0.3                       # one block far from the points
     terrain = GridTerrain(heights, 0.05, (0.0, 0.0), GRID)
     evaluated = []
-    real = bspline.basis_derivatives
-    monkeypatch.setattr(bspline, "basis_derivatives",
-                        lambda t, p, x, order: evaluated.append(len(x)) or real(t, p, x, order))
+    real = bspline.TensorSpline._evaluate
+    monkeypatch.setattr(bspline.TensorSpline, "_evaluate",
+                        lambda self, points, orders: evaluated.append(len(points))
+                        or real(self, points, orders))
     flat = np.array([[0.5, 0.5, 0.05], [0.8, 1.0, 0.1], [1.2, 0.4, 0.2]])
     value, jac, hess = terrain.face_derivatives("envelope", flat, 2)
-    assert evaluated == []                            # no basis function was computed
+    assert evaluated == []                            # no spline was evaluated
     assert np.all(value == 0.0) and np.all(jac == 0.0) and np.all(hess == 0.0)
     near = np.array([[1.98, 2.1]])                    # at the block's wall
     value, _, _ = terrain.face_derivatives("surface", np.vstack([flat[:, :2], near]), 2)
-    assert sum(evaluated) == 2                        # that one point, two axes
+    assert evaluated == [1]                           # that one point alone
     assert 0.0 < value[3, 0] < 0.3 and np.all(value[:3, 0] == 0.0)
 
 
@@ -113,3 +114,12 @@ def test_batched_nlp_has_the_inline_nlps_constraints_jacobian_and_hessian():
     assert np.max(np.abs(np.asarray(ca.densify(jac_b - reference_jac)))) < 1e-8
     assert np.max(np.abs(np.asarray(ca.densify(hess_b - reference_hess)))) < 1e-7
     assert np.abs(np.asarray(ca.densify(reference_hess))).max() > 1.0   # the terms are there
+
+
+def test_uniform_cubic_closed_form_equals_cox_de_boor():
+    knots = -0.3 + 0.05 * np.arange(14)
+    x = np.random.default_rng(2).uniform(-0.2, 0.3, 200)
+    span_a, fast = bspline._uniform_cubic(knots, x, 3)
+    span_b, general = bspline.basis_derivatives(knots, 3, x, 3)
+    assert np.array_equal(span_a, span_b)
+    assert np.allclose(fast, general, rtol=1e-10, atol=1e-9)

@@ -80,6 +80,33 @@ def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
     return span, ders
 
 
+def _uniform_cubic(knots: np.ndarray, x: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """basis_derivatives for uniformly spaced cubic knots, in closed form (the uniform cubic
+    B-spline's four pieces in the local coordinate t of the span)."""
+    h = knots[1] - knots[0]
+    n = knots.size - 4
+    u = (np.minimum(np.maximum(x, knots[3]), knots[n]) - knots[0]) / h
+    span = np.minimum(np.floor(u).astype(int), n - 1)
+    t = u - span
+    t2, t3, s = t * t, t * t * t, 1.0 - t
+    ders = np.empty((x.size, order + 1, 4))
+    ders[:, 0] = np.column_stack([s * s * s, 3 * t3 - 6 * t2 + 4, -3 * t3 + 3 * t2 + 3 * t + 1, t3]) / 6.0
+    if order >= 1:
+        ders[:, 1] = np.column_stack([-s * s, 3 * t2 - 4 * t, -3 * t2 + 2 * t + 1, t2]) / (2.0 * h)
+    if order >= 2:
+        ders[:, 2] = np.column_stack([s, 3 * t - 2, -3 * t + 1, t]) / (h * h)
+    if order >= 3:
+        ders[:, 3] = np.array([-1.0, 3.0, -3.0, 1.0]) / (h ** 3)
+    for k in range(4, order + 1):
+        ders[:, k] = 0.0
+    return span, ders
+
+
+def _is_uniform(knots: np.ndarray) -> bool:
+    steps = np.diff(knots)
+    return bool(steps.size and np.all(np.abs(steps - steps[0]) <= 1e-9 * max(1.0, abs(steps[0]))))
+
+
 @dataclass(frozen=True)
 class TensorSpline:
     """s(x) = Σ c[i0, i1, ...] B_i0(x0) B_i1(x1) ... over w axes.
@@ -100,6 +127,21 @@ class TensorSpline:
     def width(self) -> int:
         return len(self.degrees)
 
+    def _basis(self, axis: int, x: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+        t, p = self.knots[axis], self.degrees[axis]
+        if p == 3 and _is_uniform(t):
+            return _uniform_cubic(t, x, order)
+        return basis_derivatives(t, p, x, order)
+
+    def _span_starts(self, points: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Index of the first coefficient each point's span mixes, per axis."""
+        out = []
+        for a, (t, p) in enumerate(zip(self.knots, self.degrees)):
+            n = t.size - p - 1
+            i = np.searchsorted(t, np.minimum(np.maximum(points[:, a], t[p]), t[n]), side="right") - 1
+            out.append(np.minimum(np.maximum(i, p), n - 1) - p)
+        return tuple(out)
+
     def constant_spans(self) -> np.ndarray:
         """Per knot span (n0 - p0, n1 - p1, ...): True where every coefficient the span mixes
         is the same, so the spline there is that constant (flat ground costs no evaluation)."""
@@ -119,8 +161,7 @@ class TensorSpline:
         """Partial derivatives at points (M, w): one column per multi-index in `orders`
         (e.g. (0, 0) the value, (1, 0) ∂/∂x0) -> (M, len(orders))."""
         points = np.asarray(points, float).reshape(-1, self.width)
-        spans = [_spans(t, p, points[:, a])[0] for a, (t, p) in enumerate(zip(self.knots, self.degrees))]
-        start = tuple(s - p for s, p in zip(spans, self.degrees))  # first coefficient of the span
+        start = self._span_starts(points)
         constant = self.constant_spans()[start]
         out = np.zeros((points.shape[0], len(orders)))
         value_columns = [j for j, o in enumerate(orders) if not any(o)]
@@ -133,8 +174,8 @@ class TensorSpline:
     def _evaluate(self, points: np.ndarray, orders: list[tuple[int, ...]]) -> np.ndarray:
         top = max(max(o) for o in orders)
         spans, bases = [], []
-        for a, (t, p) in enumerate(zip(self.knots, self.degrees)):
-            span, ders = basis_derivatives(t, p, points[:, a], top)
+        for a in range(self.width):
+            span, ders = self._basis(a, points[:, a], top)
             spans.append(span)
             bases.append(ders)
         # gather the (p0 + 1) x (p1 + 1) x ... coefficients around each point

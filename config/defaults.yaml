@@ -96,7 +96,7 @@ formulation:
     dilation_step: 0.02                  # m (or one spline cell if finer): an envelope at d is
                                          # made for up to d + 2 steps
     noise_threshold: 0.002               # m: a map whose estimated noise exceeds this is sensed noisy:
-    surface_smoothing: 1.5               # ... its surface is Gaussian-smoothed (deviation in cells),
+    surface_smoothing: 2                 # ... its surface median-filtered over 2 k + 1 cells (k = this),
     noise_allowance: 4.0                 # ... and footholds may deviate this many noise deviations
     spline_spacing: 0.025                # m: coarser maps get spline coefficients this fine (within
                                          # max_cells): the envelope's margin is counted in spline cells

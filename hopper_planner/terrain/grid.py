@@ -8,8 +8,9 @@ y = origin[1] + iy * resolution (square cells; rows along y). NaN marks unknown 
 - surface: the cubic B-spline whose coefficients are the map at the spline lattice's nodes
   (terrain/grid_envelope.py: finer than a coarse map, block means of a large one) — a smoothing
   spline without ringing, exact on flat ground and planes. On a noisy map (its noise estimated
-  from the map itself, :meth:`GridTerrain.noise_level`) the heights are first smoothed by a
-  Gaussian of ``surface_smoothing`` cells: the foot lands on the ground, not on the noise;
+  from the map itself, :meth:`GridTerrain.noise_level`) the heights first pass a median
+  filter of 2 ``surface_smoothing`` + 1 cells: the foot lands on the ground, not on the noise,
+  and steps stay where they are;
 - envelope(d) / floor(d): tensor B-splines over (x, y, d) — cubic in x and y, quadratic in the
   dilation d — never below (above) the map's highest (lowest) height within d, for any d up
   to ``max_dilation``, by construction (terrain/grid_envelope.py). d may be a CasADi
@@ -50,7 +51,7 @@ class GridOptions:
     spline_spacing: float = field(metadata=spec(gt=0.0))
     noise_threshold: float = field(metadata=spec(ge=0.0))
     noise_allowance: float = field(metadata=spec(ge=0.0))
-    surface_smoothing: float = field(metadata=spec(ge=0.0))
+    surface_smoothing: int = field(metadata=spec(ge=0))
 
 
 def _fill_unknown(heights: np.ndarray) -> np.ndarray:
@@ -221,8 +222,10 @@ class GridTerrain(Terrain):
             if kind == "surface":
                 heights = self.filled
                 if self.is_noisy():  # the surface the foot lands on: the map without its noise
-                    heights = ndimage.gaussian_filter(heights, self.options.surface_smoothing,
-                                                      mode="nearest")
+                    # a median keeps steps where they are (a Gaussian of 1.5 cells moved a 10 cm
+                    # map's step edge by 5 cm at a foothold 19 cm away)
+                    size = 2 * self.options.surface_smoothing + 1
+                    heights = ndimage.median_filter(heights, size=size, mode="nearest")
                 coeffs = surface_coefficients(heights, self.resolution, grid)
                 rows, cols = coeffs.shape
                 spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0))),

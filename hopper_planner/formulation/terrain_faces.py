@@ -99,6 +99,17 @@ class _FaceEvaluation(ca.Callback):
     def get_sparsity_out(self, i: int) -> ca.Sparsity:
         return ca.Sparsity.dense(self.batches.sizes[i], 1)
 
+    def has_eval_buffer(self) -> bool:
+        return True
+
+    def eval_buffer(self, arg, res) -> int:
+        """Copy-free: read P̄ from and write the results into CasADi's own buffers (converting
+        a few thousand doubles to DM cost 0.3 ms per output, more than evaluating them)."""
+        pbar = np.frombuffer(arg[0], dtype=np.float64)
+        for out, value in zip(res, self.batches.evaluate(pbar, self.order)):
+            np.frombuffer(out, dtype=np.float64)[:] = value
+        return 0
+
     def eval(self, arg):
         return [ca.DM(v) for v in self.batches.evaluate(np.asarray(arg[0]).ravel(), self.order)]
 

@@ -69,6 +69,7 @@ formulation:
     foot_margin: 0.005                   # extra height above the envelope
     body_margin: 0.01
     landing_flatness: 0.01               # at touchdown/lift-off the ground within the dilation rises at most this
+    foothold_slope_share: 0.9            # footholds on ground no steeper than this share of mu (0.63 at mu 0.7)
     gap_edge_margin: 0.05                # footholds keep this far from a gap's edge
     travel_smoothing: 0.001              # m: |travel| is sqrt(dx^2 + dy^2 + this^2), differentiable at 0
   terrain_smoothing:

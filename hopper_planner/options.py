@@ -46,6 +46,7 @@ class ClearanceOptions:
     foot_margin: float = field(metadata=spec(ge=0.0))
     body_margin: float = field(metadata=spec(ge=0.0))
     landing_flatness: float = field(metadata=spec(gt=0.0))
+    foothold_slope_share: float = field(metadata=spec(gt=0.0, le=1.0))
     gap_edge_margin: float = field(metadata=spec(ge=0.0))
     travel_smoothing: float = field(metadata=spec(gt=0.0))
 

@@ -171,6 +171,19 @@ def terrain_checks(task: Task, plan: Plan, dense: DenseMotion, opt: ValidationOp
     knots = np.arange(plan.n_knots)
     contact_gap = np.abs(plan.foot[:, 2] - terrain.height(plan.foot[:, :2]))
     clearance = dense.foot[:, 2] - terrain.height(dense.foot[:, :2])
+    # a standing foot is on the ground within contact_height_tolerance (foot_on_terrain); the
+    # penetration bound is for the foot that moves (a foothold by a smoothed kink sits up to
+    # the smoothing's few millimetres below the sharp corner, and the foot leaves from there)
+    contact = np.asarray(plan.contact, bool)
+    k = dense.interval
+    standing = contact[k] & contact[k + 1] & (dense.foot_speed <= opt.foot_speed_tolerance)
+    # ... and so is the foot within its own radius of the foothold it leaves or lands on
+    radius = task.formulation.clearance.foot_radius
+    for end in (k, k + 1):
+        near = (np.linalg.norm(dense.foot[:, :2] - plan.foot[end, :2], axis=1) <= radius) \
+            & (np.abs(dense.foot[:, 2] - plan.foot[end, 2]) <= opt.contact_height_tolerance)
+        standing |= contact[end] & near
+    clearance = np.where(standing, np.inf, clearance)
     corners = _body_surface_points(task, opt.body_face_samples)  # (P, 3)
     world = dense.com[:, None, :] + Q.rotate(dense.quat[:, None, :], corners[None, :, :])
     body_clearance = np.min(world[..., 2] - terrain.height(world[..., :2]), axis=1)
@@ -178,7 +191,7 @@ def terrain_checks(task: Task, plan: Plan, dense: DenseMotion, opt: ValidationOp
         _check("foot_on_terrain", np.where(plan.contact, contact_gap, 0.0),
                opt.contact_height_tolerance, plan.t, knots, "foot off the terrain at contact (m)"),
         _check("foot_above_terrain", clearance, opt.penetration_tolerance, dense.t, None,
-               "foot height above the sharp terrain (m)", upper=False),
+               "height of the moving foot above the sharp terrain (m)", upper=False),
         _check("body_above_terrain", body_clearance, opt.penetration_tolerance, dense.t, None,
                "body box height above the sharp terrain (m)", upper=False),
     ]

@@ -49,11 +49,8 @@ def _envelope(nlp: NlpContext, xy, dilations: list, knots: list):
     terrain = nlp.task.terrain
     top = terrain.max_dilation()
     if top is not None:
-        seen: set[int] = set()
         for d, k in zip(dilations, knots):
-            if id(d) not in seen:  # the samples of one interval share its dilation: one row
-                seen.add(id(d))
-                nlp.constraints.add("dilation_range", d, -ca.inf, top, k)
+            nlp.constraints.add("dilation_range", d, -ca.inf, top, k)
     return nlp.faces.envelope(xy, ca.horzcat(*dilations))
 
 

@@ -86,7 +86,7 @@ def section(task: "Task", resolution: float, dilation: Optional[float] = None) -
     allowed = clearance.landing_flatness + terrain.landing_allowance(slope)
     flat = ((terrain.numeric("envelope", xy, d) - surface - slope * d <= allowed)
             & (surface - slope * d - terrain.numeric("floor", xy, d) <= allowed)
-            & (slope <= task.robot.friction_coefficient))
+            & (slope <= task.robot.friction_coefficient * clearance.foothold_slope_share))
     outside_gaps = np.ones(s.size, bool)
     for band in terrain.gaps_along(start, goal):
         c = band.coordinate(xy)

@@ -25,7 +25,7 @@ def _structure_key(task: Task) -> str:
     data = {name: to_dict(getattr(task, name)) for name in
             ("robot", "schedule", "constraints", "cost", "solver", "formulation")}
     gaps = [(g.band, g.flight_phase, g.forward) for g in assign_gaps(task)]
-    return repr((data, id(task.terrain), terminal.structure(task), gaps))
+    return repr((data, task.terrain.structure_key(), terminal.structure(task), gaps))
 
 
 class Planner:
@@ -79,6 +79,7 @@ class Planner:
         `iteration_limit` iterations."""
         problem, build_time = self.compile(task)
         form = problem.form
+        form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         x0 = build_initial_guess(form, task)
         lbx, ubx = form.bounds(task)
         outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline,

@@ -98,3 +98,49 @@ def test_a_goal_off_the_map_is_refused_before_any_solve():
     with pytest.raises(TaskError, match="off the height map"):
         planning_terrain(grid, np.array([1.0, 1.0]), np.array([5.0, 1.0]), o, o.map_margin,
                          o.crop_margin, o.crop_quantum)
+
+
+def _ridge_map(height: float) -> HeightGrid:
+    ys, xs = np.mgrid[-3.0:3.0001:0.05, -2.0:2.0001:0.05]
+    return HeightGrid(np.maximum(0.0, height * (1.0 - np.abs(ys) / 0.15)), 0.05, (-2.0, -3.0))
+
+
+def test_a_new_map_of_the_same_window_reuses_the_compiled_nlp_and_plans_like_a_cold_build():
+    base = load_task("obstacle")
+    o = base.formulation.height_map
+    start, goal = np.asarray(base.initial.com[:2]), np.asarray(base.goal.com[:2])
+
+    def on(height):
+        terrain = planning_terrain(_ridge_map(height), start, goal, o, o.map_margin,
+                                   o.crop_margin, o.crop_quantum, base.formulation.gap_detection)
+        return base.replace(terrain=terrain)
+
+    warm = Planner(cache_size=2)
+    first = warm.plan(on(0.4))
+    second = warm.plan(on(0.5))                 # new heights, same window
+    assert first.solver.success and second.solver.success
+    assert first.solver.build_time_s > 0.0 and second.solver.build_time_s == 0.0
+    cold = Planner(cache_size=1).plan(on(0.5))
+    assert cold.solver.build_time_s > 0.0
+    assert second.solver.iterations == cold.solver.iterations
+    assert np.allclose(second.com, cold.com, atol=1e-9) and np.allclose(second.foot, cold.foot, atol=1e-9)
+    # the plan is the new map's: the foot clears the higher ridge
+    crossing = np.argmin(np.abs(second.foot[:, 1]))
+    assert second.foot[crossing, 2] > 0.5
+
+
+def test_another_window_or_a_flat_map_is_a_new_structure():
+    base = load_task("obstacle")
+    o = base.formulation.height_map
+    start, goal = np.asarray(base.initial.com[:2]), np.asarray(base.goal.com[:2])
+    ridge = planning_terrain(_ridge_map(0.4), start, goal, o, o.map_margin, o.crop_margin,
+                             o.crop_quantum)
+    flat = planning_terrain(_ridge_map(0.0), start, goal, o, o.map_margin, o.crop_margin,
+                            o.crop_quantum)
+    wider = planning_terrain(_ridge_map(0.4), start, goal + [0.0, 0.6], o, o.map_margin,
+                             o.crop_margin, o.crop_quantum)
+    keys = {t.structure_key() for t in (ridge, flat, wider)}
+    assert len(keys) == 3
+    again = planning_terrain(_ridge_map(0.3), start, goal, o, o.map_margin, o.crop_margin,
+                             o.crop_quantum)
+    assert again.structure_key() == ridge.structure_key()

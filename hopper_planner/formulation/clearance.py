@@ -90,8 +90,12 @@ def build(nlp: NlpContext) -> None:
         slope = ca.sqrt(ca.sum1(gradient * gradient) + opt.travel_smoothing ** 2)
         rise = _envelope(nlp, xy, [d[j] for j in range(d.shape[1])], knots_at) - surface - slope * d
         drop = surface - slope * d - nlp.faces.floor(xy, d)
-        # a sensed map's noise and envelope reach are allowed on top (terrain.landing_allowance)
-        extra = t.terrain.landing_allowance(slope)
+        # a sensed map's uncertainty and envelope reach are allowed on top
+        # (terrain.landing_allowance); the uncertainty is a parameter: maps of one window share
+        # the compiled NLP
+        uncertainty = nlp.params.add("map_uncertainty", 1,
+                                     lambda task: [task.terrain.height_uncertainty()])
+        extra = uncertainty + t.terrain.envelope_reach() * slope
         for j, k in enumerate(knots_at):
             C.add("landing_flatness", ca.vertcat(rise[j], drop[j]) - extra[j], -ca.inf,
                   opt.landing_flatness, k)

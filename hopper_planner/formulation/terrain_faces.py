@@ -142,7 +142,7 @@ class _Batches:
         key, cache = pbar.tobytes(), self._cache
         if cache.get("key") == key and cache["order"] >= order:
             return cache["out"][:order + 1]
-        top = 2 if order >= 1 else 0  # IPOPT asks for the Hessian where it asks for gradients
+        top = 2  # IPOPT asks for derivatives where it evaluated g (the accepted trial point)
         out = [np.zeros(n) for n in self.sizes[:top + 1]]
         for kind, (points_at, values_at, jac_at, hess_at) in self.index.items():
             w = FACE_SHAPES[kind][0]
@@ -204,6 +204,7 @@ class NlpFunctions:
         if not self.deferred:
             return
         batches = _Batches(faces.terrain, faces.deferred)
+        self._batches = batches
         self._evaluations = [_FaceEvaluation(f"terrain_faces_{k}", batches, k) for k in range(3)]
         self._placeholders, pbar, (t, dt, ddt), (first, second), points = \
             _surrogates(faces.deferred)
@@ -244,6 +245,15 @@ class NlpFunctions:
                                     [hess(self.X, self.P, LF, LG, P_, t2, dt2, ddt2)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
         }
+
+    def use_terrain(self, terrain: Terrain) -> None:
+        """Evaluate the deferred faces on `terrain` from now on (one of the same structure key:
+        the same window, other heights)."""
+        if self.deferred and terrain is not self._batches.terrain:
+            if terrain.structure_key() != self._batches.terrain.structure_key():
+                raise ValueError("a terrain of another structure cannot reuse this NLP")
+            self._batches.terrain = terrain
+            self._batches._cache = {}
 
     def problem(self) -> tuple[dict, dict]:
         """(nlp dict for nlpsol, extra nlpsol options)."""

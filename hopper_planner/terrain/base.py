@@ -102,11 +102,21 @@ class Terrain(abc.ABC):
         """How well these heights know the ground (m): zero for exact terrain."""
         return 0.0
 
+    def envelope_reach(self) -> float:
+        """How far beyond the dilation the envelope and floor may look (m): zero for exact
+        terrain."""
+        return 0.0
+
     def landing_allowance(self, slope: Any) -> Any:
         """Extra landing flatness (m) this terrain's faces need at a foothold of surface slope
-        `slope` (numpy or CasADi): zero for exact terrain; a sensed map adds its noise and the
-        reach of its envelope beyond the dilation, which a slope turns into height."""
-        return 0.0 * slope
+        `slope` (numpy or CasADi): zero for exact terrain; a sensed map adds its uncertainty and
+        the reach of its envelope beyond the dilation, which a slope turns into height."""
+        return self.height_uncertainty() + self.envelope_reach() * slope
+
+    def structure_key(self) -> tuple:
+        """What of this terrain is written into a compiled NLP: two terrains with equal keys
+        share one (their differences enter as data). By default the terrain itself."""
+        return ("terrain", id(self))
 
     def is_flat(self) -> bool:
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""

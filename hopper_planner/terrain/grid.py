@@ -171,10 +171,12 @@ class GridTerrain(Terrain):
         ground (coarse maps of curved ground show their interpolation error as noise too)."""
         return self.options.noise_allowance * self.noise_level()
 
-    def landing_allowance(self, slope: Any) -> Any:
-        """On a plane of slope g the envelope stands up to g x reach above the plane and the
-        floor as far below, and noise adds ``noise_allowance`` deviations either way."""
-        return self.height_uncertainty() + self.envelope_reach() * slope
+    def structure_key(self) -> tuple:
+        """A map of the same window (shape, resolution, origin, options) shares the compiled
+        NLP: its splines are data, evaluated outside the graph (formulation/terrain_faces.py),
+        and its uncertainty is a parameter. A flat map writes its height into the graph."""
+        flat = float(self.filled.flat[0]) if self.is_flat() else None
+        return ("grid", self.shape, self.resolution, self.origin, repr(self.options), flat)
 
     def max_dilation(self) -> Optional[float]:
         return self.options.max_dilation

@@ -8,7 +8,7 @@ planner_node:
                                         # height map, plus formulation/guess/validation settings
     use_goal_orientation: false         # true: the final orientation equals the goal pose's
     quaternion_tolerance: 0.01          # |norm - 1| allowed in goal / odometry quaternions
-    cache_size: 4                       # compiled NLPs kept (one per terrain and structure)
+    cache_size: 4                       # compiled NLPs kept (one per structure: maps of one window share one)
     height_map:                         # size limits: formulation.height_map in defaults.yaml
       crop_margin: 1.5                  # m: maps are cropped to start/goal box plus this
       crop_quantum: 0.5                 # m: crop windows snap to this grid, so nearby goals share one NLP

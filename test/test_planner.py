@@ -117,7 +117,6 @@ def test_failed_ipopt_status_is_reported_with_the_largest_violation(solved):
     from hopper_planner.initial_guess import build_initial_guess
     from hopper_planner.planner import extract_plan
     from hopper_planner.solver import SolveOutcome
-    import casadi as ca
 
     task, _ = solved["gap"]
     form = Formulation(task)

@@ -18,7 +18,7 @@ at all samples come from one vectorised numpy evaluation of the splines per func
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import casadi as ca
 import numpy as np

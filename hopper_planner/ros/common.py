@@ -7,13 +7,12 @@ import time
 from collections import OrderedDict
 from typing import Any, Callable, Optional
 
-import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hopper_planner import resources
-from hopper_planner.errors import HopperPlannerError, TaskError
+from hopper_planner.errors import HopperPlannerError
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.conversions import HeightGrid
 from hopper_planner.terrain.height_map import crop_grid, require_on_map  # noqa: F401 (used by the nodes)

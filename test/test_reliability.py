@@ -111,9 +111,9 @@ def test_partly_unknown_map_is_filled_and_planned(system):
     planner, client = system
     grid = flat_grid(height=GOOD_HEIGHT)
     grid.heights[np.random.default_rng(1).random(grid.heights.shape) < 0.1] = np.nan
-    version = planner._grid_version
+    stamp = planner._grid_stamp
     client.send_map(grid)
-    assert wait_for(lambda: planner._grid_version == version + 1, 10.0)
+    assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
     start = len(client.states())
     client.send_goal(0.0, 0.9, 0.0)
     assert wait_for(lambda: any(s["state"] in ("succeeded", "failed") for s in client.states()[start:]),

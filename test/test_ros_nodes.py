@@ -92,11 +92,11 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
 
 def test_second_goal_preempts_the_running_solve(system):
     planner, _, client = system
-    # the same map again is a new terrain for the node: the first goal must compile its NLP
-    # (about a second), so the second goal certainly arrives while the first one runs
-    version = planner._grid_version
-    client.send_map(scenario_grid("obstacle", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
-    assert wait_for(lambda: planner._grid_version == version + 1, 10.0)
+    # a map of a new window is a new problem for the node: the first goal must compile its
+    # NLP (about a second), so the second goal certainly arrives while the first one runs
+    stamp = planner._grid_stamp
+    client.send_map(scenario_grid("obstacle", 0.02, (-0.7, 0.7), (-2.2, 1.7)))
+    assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
     start, plans = len(client.states()), client.count("plan")
     client.send_goal(0.0, 0.5, 0.0)
     assert wait_for(lambda: any(s["state"] == "solving" for s in client.states()[start:]), 30.0)
@@ -140,13 +140,32 @@ def test_invalid_parameter_is_refused_with_a_reason(system):
     assert not result.successful and "volcano" in result.reason
 
 
+def test_an_identical_map_costs_nothing_and_the_status_names_the_map_used(system):
+    planner, _, client = system
+    grid = scenario_grid("obstacle", 0.02, (-0.66, 0.66), (-2.2, 1.7))  # a window of its own
+    finals = []
+    for _ in range(2):
+        stamp = planner._grid_stamp
+        client.send_map(grid)
+        assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
+        start = len(client.states())
+        client.send_goal(0.0, 0.9, 0.0)
+        assert wait_for(_finished(client, start), TIMEOUT), client.states()
+        finals.append(client.states()[-1])
+        assert finals[-1]["state"] == "succeeded", finals[-1]
+        assert finals[-1]["map_stamp"] == planner._grid_stamp   # the map this plan used
+    assert float(finals[0]["build_time_s"]) > 0.0
+    assert float(finals[1]["build_time_s"]) == 0.0                 # republished: nothing rebuilt
+    assert finals[0]["map_stamp"] != finals[1]["map_stamp"]
+
+
 def test_gap_in_a_height_map_is_found_and_leapt(system):
     """The paper models the gap in the formulation; on a height map the node finds it itself
     (terrain far below the ground on both sides along the way) and keeps footholds out."""
     planner, _, client = system
-    version = planner._grid_version
+    stamp = planner._grid_stamp
     client.send_map(scenario_grid("gap", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
-    assert wait_for(lambda: planner._grid_version == version + 1, 10.0)
+    assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
     start, plans, verdicts = len(client.states()), client.count("plan"), client.count("verdict")
     client.send_goal(0.0, 0.9, 0.0)
     assert wait_for(_finished(client, start), TIMEOUT)

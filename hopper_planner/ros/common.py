@@ -1,11 +1,14 @@
 """What both nodes share: parameters from config/planner.yaml, QoS, frames, height maps."""
 from __future__ import annotations
 
+import hashlib
 import logging
 import threading
 import time
 from collections import OrderedDict
 from typing import Any, Callable, Optional
+
+import numpy as np
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -182,16 +185,19 @@ def check_frame(frame: str, expected: str, what: str) -> Optional[str]:
 
 
 class TerrainCache:
-    """Terrains built from height maps, reused while the map and crop window are unchanged
-    (the compiled NLP is cached per terrain object)."""
+    """Terrains built from height-map windows, reused while the window's content is unchanged:
+    an identical map republished costs nothing (its splines and compiled NLP are reused)."""
 
     def __init__(self, size: int):
         self.size = size
         self._items: "OrderedDict[tuple, Terrain]" = OrderedDict()
 
-    def get(self, version: int, grid: HeightGrid, options: GridOptions,
+    def get(self, grid: HeightGrid, options: GridOptions,
             gap_detection: Optional[GapDetection] = None) -> Terrain:
-        key = (version, grid.origin, grid.heights.shape)
+        content = hashlib.blake2b(np.ascontiguousarray(grid.heights).tobytes(),
+                                  digest_size=16).digest()
+        key = (grid.origin, grid.heights.shape, grid.resolution, content, repr(options),
+               repr(gap_detection))
         if key in self._items:
             self._items.move_to_end(key)
             return self._items[key]

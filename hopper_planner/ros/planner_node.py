@@ -69,7 +69,7 @@ class Inputs:
     goal: np.ndarray                 # (3,)
     goal_orientation: np.ndarray     # (4,)
     grid: Optional[conv.HeightGrid]
-    grid_version: int
+    grid_stamp: Optional[str]        # header stamp of that map ("sec.nanosec")
     start: Optional[conv.StartState]
 
 
@@ -79,7 +79,7 @@ class PlannerNode(common.SettingsNode):
         self._planner = Planner(cache_size=self._settings["cache_size"])
         self._terrains = common.TerrainCache(self._settings["cache_size"])
         self._grid: Optional[conv.HeightGrid] = None
-        self._grid_version = 0
+        self._grid_stamp: Optional[str] = None
         self._start: Optional[conv.StartState] = None
         latched = common.latched()
         self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
@@ -112,14 +112,13 @@ class PlannerNode(common.SettingsNode):
             self._status("failed", f"height map refused: {error}; keeping the previous one",
                          input="height_map")
             return
+        stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
         with self._lock:
-            self._grid = grid
-            self._grid_version += 1
+            self._grid, self._grid_stamp = grid, stamp
         rows, cols = grid.heights.shape
         text = f"height map {rows} x {cols} cells at {grid.resolution:.3g} m"
         self.get_logger().info(text)
-        self._status("accepted", text, input="height_map",
-                     map_stamp="{}.{:09d}".format(*conv.stamp_key(msg.header.stamp)))
+        self._status("accepted", text, input="height_map", map_stamp=stamp)
 
     def _on_odometry(self, msg: Odometry) -> None:
         settings = self._settings
@@ -146,7 +145,7 @@ class PlannerNode(common.SettingsNode):
             self._status("failed", f"goal refused: {error}", input="goal_pose")
             return
         with self._lock:
-            inputs = Inputs(settings, goal, orientation, self._grid, self._grid_version, self._start)
+            inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start)
         self._worker.submit(inputs)
 
     # -- planning (worker thread) ---------------------------------------------------------------
@@ -170,8 +169,7 @@ class PlannerNode(common.SettingsNode):
                                   s.trial.formulation.height_map.map_margin)
             window = common.crop_grid(inputs.grid, np.stack([start_xy, inputs.goal[:2]]),
                                       s["height_map.crop_margin"], s["height_map.crop_quantum"])
-            terrain = self._terrains.get(inputs.grid_version, window,
-                                         s.trial.formulation.height_map,
+            terrain = self._terrains.get(window, s.trial.formulation.height_map,
                                          s.trial.formulation.gap_detection)
         goal = inputs.goal.copy()
         if goal[2] == 0.0:  # "stand there": nominal height above the terrain
@@ -187,7 +185,8 @@ class PlannerNode(common.SettingsNode):
         try:
             task = self.build_task(inputs)
             goal = ", ".join(f"{v:.3f}" for v in task.goal.com)
-            self._status("solving", f"planning to ({goal})", request=request.id)
+            self._status("solving", f"planning to ({goal})", request=request.id,
+                         **self._map_used(inputs))
             plan = self._planner.plan(task, stop=request.stop)
         except HopperPlannerError as error:
             if request.stop.is_set():  # preempted before anything was solved
@@ -200,7 +199,7 @@ class PlannerNode(common.SettingsNode):
             self._status("failed", f"internal error: {error!r}", request=request.id)
             return
         stats = plan.solver
-        values = {"request": request.id, "ipopt_status": stats.status,
+        values = {"request": request.id, **self._map_used(inputs), "ipopt_status": stats.status,
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "max_violation": f"{stats.max_violation:.3g}"}
@@ -224,6 +223,11 @@ class PlannerNode(common.SettingsNode):
         values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
         values["duration_s"] = f"{plan.t[-1]:.4f}"
         self._status("succeeded", f"plan to ({goal}) over {plan.t[-1]:.3f} s", **values)
+
+    @staticmethod
+    def _map_used(inputs: Inputs) -> dict[str, str]:
+        """The status value naming the height map a request plans on (none: default_task)."""
+        return {"map_stamp": inputs.grid_stamp} if inputs.grid_stamp is not None else {}
 
     def publish_plan(self, task: Task, plan: Plan, inputs: Inputs):
         """Publish every output with one stamp and frame; returns the stamp."""

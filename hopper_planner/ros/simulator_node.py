@@ -133,7 +133,7 @@ class SimulatorNode(common.SettingsNode):
         if grid is not None:
             window = common.crop_grid(grid, np.concatenate([plan.com[:, :2], plan.foot[:, :2]]),
                                       settings["crop_margin"], settings["crop_margin"])
-            terrain = self._terrains.get(version, window, settings.trial.formulation.height_map,
+            terrain = self._terrains.get(window, settings.trial.formulation.height_map,
                                          settings.trial.formulation.gap_detection)
         return task_from_dict(data, name="message", terrain=terrain)
 

@@ -35,7 +35,10 @@ def test_without_a_height_map_it_plans_on_the_default_task_terrain(system):
     client.send_goal(0.0, 0.9, 0.0)
     assert wait_for(_finished(client, 0), TIMEOUT), client.states()
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
-    assert wait_for(lambda: client.count("plan") == 1 and client.count("verdict") == 1, TIMEOUT)
+    # the simulator publishes its path and its verdict on two topics: wait for both, so that
+    # neither arrives late into the next test's counts
+    assert wait_for(lambda: client.count("plan") == 1 and client.count("verdict") == 1
+                    and client.count("simulated_path") == 1, TIMEOUT)
     foot = np.array([[p.transforms[1].translation.y, p.transforms[1].translation.z]
                      for p in client.last("plan").points])
     # default_task is the obstacle: the foot passes its 0.55 m ridge at y = 0
@@ -57,7 +60,8 @@ def test_height_map_and_goal_give_plan_forces_paths_markers_and_verdict(system):
     assert [s["state"] for s in states] == ["solving", "succeeded"], states
     assert float(states[-1]["max_violation"]) <= 5e-5
     outputs = ("plan", "forces", "com_path", "foot_path", "markers", "verdict", "simulated_path")
-    assert wait_for(lambda: all(client.count(k) == counts[k] + 1 for k in outputs), TIMEOUT)
+    assert wait_for(lambda: all(client.count(k) == counts[k] + 1 for k in outputs), TIMEOUT), \
+        {k: (counts[k], client.count(k)) for k in outputs}
     plan, forces = client.last("plan"), client.last("forces")
     com_path, foot_path, markers = client.last("com_path"), client.last("foot_path"), client.last("markers")
     # one plan stamp and frame on every output

@@ -144,3 +144,15 @@ def test_another_window_or_a_flat_map_is_a_new_structure():
     again = planning_terrain(_ridge_map(0.3), start, goal, o, o.map_margin, o.crop_margin,
                              o.crop_quantum)
     assert again.structure_key() == ridge.structure_key()
+
+
+def test_a_point_exactly_on_the_margin_of_a_float32_map_is_accepted():
+    from hopper_planner.terrain.height_map import require_on_map
+
+    origin = (float(np.float32(-0.6)), float(np.float32(-2.2)))    # as a PointCloud2 has it
+    grid = HeightGrid(np.zeros((196, 61)), float(np.float32(0.02)), origin)
+    x0, x1, y0, y1 = -0.6, 0.6, -2.2, 1.7                           # the map the user made
+    require_on_map(grid, {"goal.com": np.array([x1 - 0.3, y1 - 0.3])}, 0.3)
+    require_on_map(grid, {"goal.com": np.array([x0 + 0.3, y0 + 0.3])}, 0.3)
+    with pytest.raises(TaskError, match="off the height map"):
+        require_on_map(grid, {"goal.com": np.array([x1 - 0.299, 0.0])}, 0.3)

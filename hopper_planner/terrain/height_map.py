@@ -17,6 +17,9 @@ from hopper_planner.terrain.base import GapDetection, Terrain
 from hopper_planner.terrain.grid import GridOptions, GridTerrain, check_heights
 
 
+_FLOAT32_SLACK = 1e-6  # relative: a few float32 roundings of a coordinate
+
+
 @dataclass
 class HeightGrid:
     """heights (rows, cols) [iy, ix] at x = origin[0] + ix * resolution, y = origin[1] + iy * resolution."""
@@ -49,8 +52,12 @@ def crop_grid(grid: HeightGrid, points_xy: np.ndarray, margin: float, quantum: f
 def require_on_map(grid: HeightGrid, points: dict[str, np.ndarray], margin: float) -> None:
     """Raise TaskError naming the point that lies off the map (or within margin of its edge)."""
     x0, x1, y0, y1 = grid.extent()
+    # a PointCloud2 carries float32 coordinates: a point exactly on the documented margin must
+    # not be refused for the rounding of the map's edges (float32 spacing at 100 m: 8e-6 m)
+    slack = _FLOAT32_SLACK * max(1.0, abs(x0), abs(x1), abs(y0), abs(y1))
     for key, (x, y) in points.items():
-        if not (x0 + margin <= x <= x1 - margin and y0 + margin <= y <= y1 - margin):
+        if not (x0 + margin - slack <= x <= x1 - margin + slack
+                and y0 + margin - slack <= y <= y1 - margin + slack):
             raise TaskError(key, f"({x:.3f}, {y:.3f}) is off the height map, which covers "
                             f"x in [{x0:.3f}, {x1:.3f}], y in [{y0:.3f}, {y1:.3f}] (positions "
                             f"must stay {margin} m inside)")

@@ -100,6 +100,7 @@ class GridTerrain(Terrain):
         self.origin = (float(origin[0]), float(origin[1]))
         self.options = options
         self.unknown_fraction = float(unknown_fraction)
+        self._flat = bool(np.ptp(self.filled) == 0.0)  # asked at every face evaluation
         self._functions: dict[str, Any] = {}  # CasADi functions and TensorSplines, built once
 
     @property
@@ -182,7 +183,7 @@ class GridTerrain(Terrain):
         return self.options.max_dilation
 
     def is_flat(self) -> bool:
-        return bool(np.ptp(self.filled) == 0.0)
+        return self._flat
 
     # -- the faces ------------------------------------------------------------------------------
     def height(self, xy: np.ndarray) -> np.ndarray:
@@ -276,7 +277,7 @@ class GridTerrain(Terrain):
             d = np.broadcast_to(np.asarray(dilation, float).reshape(-1), (flat.shape[0],))
             return self.tensor_spline(kind)(np.column_stack([flat, d])).reshape(xy.shape[:-1])
         d = dilation if isinstance(dilation, (ca.SX, ca.MX)) else ca.DM.ones(1, xy.shape[1]) * dilation
-        return _call(self._spline(kind), ca.vertcat(xy, d), 3)
+        return _call(self._spline(kind), ca.vertcat(xy, d))
 
     def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)
@@ -325,6 +326,6 @@ def _constant(xy: Any, value: float) -> Any:
     return ca.DM.ones(1, xy.shape[1]) * value
 
 
-def _call(fun: ca.Function, points: Any, width: int = 2) -> Any:
+def _call(fun: ca.Function, points: Any) -> Any:
     """One mapped spline call for CasADi points (width, M)."""
     return fun.map(points.shape[1])(points)

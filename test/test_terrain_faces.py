@@ -10,6 +10,7 @@ from hopper_planner.formulation import Formulation
 from hopper_planner.initial_guess import build_initial_guess
 from hopper_planner.task import load_task, with_schedule
 from hopper_planner.terrain import GridTerrain
+from hopper_planner.terrain.features import FeatureTerrain, feature_from_dict
 from hopper_planner.terrain import bspline
 
 GRID = dataclasses.replace(load_task("obstacle").formulation.height_map, max_input_cells=4_000_000)
@@ -90,13 +91,9 @@ class _InlineGrid(GridTerrain):
         return False
 
 
-def test_batched_nlp_has_the_inline_nlps_constraints_jacobian_and_hessian():
-    task = with_schedule(load_task("obstacle"), 2, 6)
-    ys, xs = np.mgrid[-2.0:2.0001:0.05, -0.8:0.8001:0.05]
-    heights = np.asarray(task.terrain.height(np.stack([xs, ys], -1)))
-    origin = (-0.8, -2.0)
-    batched = task.replace(terrain=GridTerrain(heights, 0.05, origin, GRID))
-    inline = task.replace(terrain=_InlineGrid(heights, 0.05, origin, GRID))
+def _assert_same_nlp(batched, inline):
+    """The batched NLP's g, Jacobian and Lagrangian Hessian equal the inline one's at a
+    perturbed guess."""
     fb, fi = Formulation(batched), Formulation(inline)
     assert fb.functions.deferred and not fi.functions.deferred
     x, p = fi.variables.vector(), fi.parameter_vector()
@@ -114,6 +111,62 @@ def test_batched_nlp_has_the_inline_nlps_constraints_jacobian_and_hessian():
     assert np.max(np.abs(np.asarray(ca.densify(jac_b - reference_jac)))) < 1e-8
     assert np.max(np.abs(np.asarray(ca.densify(hess_b - reference_hess)))) < 1e-7
     assert np.abs(np.asarray(ca.densify(reference_hess))).max() > 1.0   # the terms are there
+
+
+def test_batched_nlp_has_the_inline_nlps_constraints_jacobian_and_hessian():
+    task = with_schedule(load_task("obstacle"), 2, 6)
+    ys, xs = np.mgrid[-2.0:2.0001:0.05, -0.8:0.8001:0.05]
+    heights = np.asarray(task.terrain.height(np.stack([xs, ys], -1)))
+    origin = (-0.8, -2.0)
+    _assert_same_nlp(task.replace(terrain=GridTerrain(heights, 0.05, origin, GRID)),
+                     task.replace(terrain=_InlineGrid(heights, 0.05, origin, GRID)))
+
+
+class _InlineFeatures(FeatureTerrain):
+    """The same features, written into the SX graph."""
+
+    def batched_faces(self) -> bool:
+        return False
+
+
+FEATURES = [
+    {"type": "block", "axis": "y", "start": 0.3, "end": 0.9, "height": 0.2, "x": [-0.2, 0.3]},
+    {"type": "slope", "axis": "y", "start": 0.9, "end": 1.5, "height": 0.3},
+    {"type": "ridge", "axis": "x", "center": 0.1, "span": 0.1, "height": 0.15},
+]
+
+
+def test_batched_analytic_features_have_the_inline_derivatives():
+    """Analytic features evaluated in one mapped call per face kind (terrain/base.py) give the
+    NLP the derivatives of the features written inline — values, Jacobian, Hessian."""
+    task = with_schedule(load_task("obstacle"), 2, 6)
+    terrain = task.terrain
+    features = [feature_from_dict(f, "f") for f in FEATURES]
+    make = lambda cls: cls(0.0, features, terrain.smoothing, terrain.gap_detection)  # noqa: E731
+    _assert_same_nlp(task.replace(terrain=make(FeatureTerrain)),
+                     task.replace(terrain=make(_InlineFeatures)))
+
+
+@pytest.mark.parametrize("kind", ["surface", "surface_gradient", "envelope", "floor"])
+def test_analytic_face_derivatives_match_finite_differences(kind):
+    terrain = load_task("obstacle").terrain
+    terrain = FeatureTerrain(0.0, [feature_from_dict(f, "f") for f in FEATURES],
+                             terrain.smoothing, terrain.gap_detection)
+    rng = np.random.default_rng(4)
+    w = 2 if kind.startswith("surface") else 3
+    points = np.column_stack([rng.uniform(-0.4, 0.4, 30), rng.uniform(0.2, 1.6, 30)]
+                             + ([rng.uniform(0.02, 0.3, 30)] if w == 3 else []))
+    value, jac, hess = terrain.face_derivatives(kind, points, 2)
+    if kind == "surface":
+        assert np.allclose(value[:, 0], terrain.numeric("surface", points), atol=1e-12)
+    h = 1e-6
+    for a in range(w):
+        step = np.zeros(w)
+        step[a] = h
+        up, j_up, _ = terrain.face_derivatives(kind, points + step, 2)
+        down, j_down, _ = terrain.face_derivatives(kind, points - step, 2)
+        assert np.allclose(jac[:, :, a], (up - down) / (2 * h), atol=1e-5)
+        assert np.allclose(hess[:, :, :, a], (j_up - j_down) / (2 * h), atol=1e-3)
 
 
 def test_uniform_cubic_closed_form_equals_cox_de_boor():

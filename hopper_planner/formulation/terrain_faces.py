@@ -269,4 +269,4 @@ class NlpFunctions:
         inner = ca.Function(name + "_inner", [self.x, self.p, self._placeholders],
                             [ca.SX(o) if not isinstance(o, ca.SX) else o for o in outputs])
         values, = self._evaluations[0].call([self._points(self.X, self.P)])
-        return ca.Function(name, [self.X, self.P], inner(self.X, self.P, values))
+        return ca.Function(name, [self.X, self.P], inner.call([self.X, self.P, values]))

@@ -190,8 +190,37 @@ class Terrain(abc.ABC):
                          order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A face at points (M, w) with derivatives up to `order`: values (M, o), Jacobians
         (M, o, w), Hessians (M, o, w, w) (zeros beyond `order`). Kinds: surface (w 2, o 1),
-        surface_gradient (2, 2), envelope and floor ((x, y, dilation): 3, 1)."""
-        raise NotImplementedError(f"{type(self).__name__} writes its faces inline")
+        surface_gradient (2, 2), envelope and floor ((x, y, dilation): 3, 1).
+
+        By default the symbolic faces are traced once into one CasADi function per kind
+        (value, Jacobian, Hessian of one point) and mapped over the points."""
+        fun = self._face_function(kind)
+        m = points.shape[0]
+        w, o = fun.size1_in(0), fun.size1_out(0)
+        value, jac, hess = (np.asarray(r) for r in fun.map(m)(np.ascontiguousarray(points.T)))
+        value = value.T.reshape(m, o)
+        jac = jac.T.reshape(m, o, w) if order >= 1 else np.zeros((m, o, w))
+        hess = hess.T.reshape(m, o, w, w) if order >= 2 else np.zeros((m, o, w, w))
+        return value, jac, hess
+
+    def _face_function(self, kind: str) -> ca.Function:
+        """point (w, 1) -> value (o, 1), Jacobian (o w, 1), Hessian (o w w, 1), both row-major."""
+        cache = self.__dict__.setdefault("_face_functions", {})
+        if kind not in cache:
+            w = 2 if kind in ("surface", "surface_gradient") else 3
+            p = ca.SX.sym("p", w)
+            value = {"surface": lambda: self.surface(p[:2]),
+                     "surface_gradient": lambda: ca.gradient(self.surface(p[:2]), p),
+                     "envelope": lambda: self.envelope(p[:2], p[2]),
+                     "floor": lambda: self.floor(p[:2], p[2])}[kind]()
+            value = ca.vec(ca.SX(value))
+            jac = ca.jacobian(value, p)
+            hess = [ca.hessian(value[k], p)[0] for k in range(value.shape[0])]
+            cache[kind] = ca.Function(
+                f"{kind}_derivatives", [p],
+                [value, ca.vertcat(*[jac[k, a] for k in range(value.shape[0]) for a in range(w)]),
+                 ca.vertcat(*[h[a, c] for h in hess for a in range(w) for c in range(w)])])
+        return cache[kind]
 
     def numeric(self, kind: str, xy: np.ndarray, dilation: float = 0.0) -> np.ndarray:
         """Evaluate ``surface``, ``envelope`` or ``floor`` at numpy points (..., 2) -> (...)."""

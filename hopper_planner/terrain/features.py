@@ -301,6 +301,17 @@ class FeatureTerrain(Terrain):
     def is_flat(self) -> bool:
         return not self.features
 
+    def batched_faces(self) -> bool:
+        # features evaluated per sample in one mapped call (formulation/terrain_faces.py):
+        # written inline they made the NLP's Hessian 1.0 M instructions on three stairs (0.36 M
+        # on flat ground) and its build 3.5 s
+        return bool(self.features)
+
+    def structure_key(self) -> tuple:
+        # batched faces enter the compiled NLP as data: any features share one (the gaps a
+        # task's flights cross are in the planner's key); flat ground is written inline
+        return ("features",) if self.features else ("flat", self.ground_height)
+
 
 def feature_from_dict(data: Any, key: str) -> Feature:
     """Parse one entry of ``terrain.features`` (dispatching on its ``type``)."""

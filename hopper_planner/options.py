@@ -31,6 +31,7 @@ class SolverOptions:
     mu_strategy: Literal["adaptive", "monotone"] = field()
     stop_at_first_feasible: bool = field()
     feasible_stop_tolerance: float = field(metadata=spec(gt=0.0))
+    feasible_grace_iterations: int = field(metadata=spec(ge=0))
 
     def check(self, key: str) -> None:
         if self.feasible_stop_tolerance > self.constraint_tolerance:

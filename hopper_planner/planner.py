@@ -14,7 +14,7 @@ from hopper_planner.formulation.objective import is_feasibility_problem
 from hopper_planner.initial_guess import build_initial_guess
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.schema import to_dict
-from hopper_planner.solver import CompiledProblem, StopFlag
+from hopper_planner.solver import STALLED_STATUS, CompiledProblem, StopFlag, TryLimit
 from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import search
 from hopper_planner.task import Task
@@ -74,16 +74,14 @@ class Planner:
 
     def plan_schedule(self, task: Task, stop: Optional[StopFlag] = None,
                       deadline: Optional[float] = None,
-                      iteration_limit: Optional[int] = None) -> Plan:
-        """Solve `task` with its (concrete) schedule, stopping at `deadline` or after
-        `iteration_limit` iterations."""
+                      limit: Optional[TryLimit] = None) -> Plan:
+        """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`."""
         problem, build_time = self.compile(task)
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         x0 = build_initial_guess(form, task)
         lbx, ubx = form.bounds(task)
-        outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline,
-                                iteration_limit)
+        outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline, limit)
         return extract_plan(form, task, outcome, build_time)
 
 
@@ -110,6 +108,11 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float) -> P
             " (first feasible iterate of the zero-cost problem)" if outcome.feasible_stop else "")
     elif outcome.stopped:
         message = "preempted: the solve was stopped before it converged"
+    elif outcome.status == STALLED_STATUS:
+        message = (f"stalled after {outcome.iterations} iterations (its violation had not halved "
+                   f"in schedule.stall_window = {task.schedule.stall_window}); largest remaining "
+                   f"violation {violation:.3g} in {group or 'bounds'}"
+                   + (f" at knot {knot}" if knot is not None else ""))
     else:
         message = (f"IPOPT returned {outcome.status} after {outcome.iterations} iterations; "
                    f"largest remaining violation {violation:.3g} in {group or 'bounds'}"

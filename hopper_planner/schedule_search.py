@@ -12,7 +12,8 @@ from the task:
 Candidates are tried nominal first, then one more, one fewer, two more, ... within
 ``[fewest, max_steps]``; each is prechecked (and refused with the reason), then solved with
 what is left of ``solver.max_wall_time``, which covers every try and build, for at most
-``schedule.max_tries`` solves (each but the last cut at ``max_iterations_per_try``). The first
+``schedule.max_tries`` solves (each but the last cut at ``max_iterations_per_try``, or
+earlier when it stalls). The first
 plan that succeeds is returned, with a report of every candidate; if none does, the try with
 the smallest remaining violation.
 """
@@ -27,6 +28,7 @@ import numpy as np
 
 from hopper_planner.errors import TaskError
 from hopper_planner.reachability import auto_knots, stance_travel
+from hopper_planner.solver import TryLimit
 from hopper_planner.task import Task, with_schedule
 
 REFUSED, FAILED, CHOSEN, SKIPPED = "refused", "failed", "chosen", "not tried"
@@ -142,9 +144,10 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
            stopped: Callable[[], bool]) -> tuple[Optional[object], ScheduleReport]:
     """Try the candidate schedules of `task` within its wall-time budget.
 
-    `solve(concrete_task, deadline, iteration_limit)` returns a Plan (``plan.solver.success``
-    says whether it may be used); an automatic schedule gives each try at most
-    ``schedule.max_iterations_per_try`` iterations while other candidates wait. `stopped()` is
+    `solve(concrete_task, deadline, limit)` returns a Plan (``plan.solver.success`` says
+    whether it may be used); an automatic schedule gives each try at most
+    ``schedule.max_iterations_per_try`` iterations, and none once it stalls
+    (``stall_window``, ``stall_factor``), while other candidates wait. `stopped()` is
     true once the request was preempted. Returns the chosen plan (or the last failed one, or
     None when nothing was solved) and the report.
     """
@@ -183,7 +186,8 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
             continue
         tries += 1
         last_try = tries >= s.max_tries or n == steps[-1]
-        limit = s.max_iterations_per_try if s.is_auto and not last_try else None
+        limit = (TryLimit(s.max_iterations_per_try, s.stall_window, s.stall_factor)
+                 if s.is_auto and not last_try else None)
         plan = solve(concrete, deadline, limit)
         st = plan.solver
         if st.build_time_s > 0.0:  # a fresh build (a cache hit reports 0)

@@ -21,31 +21,54 @@ from hopper_planner.options import SolverOptions
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # our status when the feasibility problem was stopped at its first feasible iterate
 FEASIBLE_STOP_STATUS = "Feasible_Point_Found"
+# ours when a try of an automatic schedule stopped making progress (TryLimit)
+STALLED_STATUS = "Stalled"
 
 
 class StopFlag(Protocol):
     def is_set(self) -> bool: ...
 
 
+@dataclass(frozen=True)
+class TryLimit:
+    """How far one try of an automatic schedule may go while other candidates wait: at most
+    `iterations`, and no further once it stalls — its smallest violation so far not below
+    `stall_factor` times what it was `stall_window` iterations before."""
+
+    iterations: int
+    stall_window: int
+    stall_factor: float
+
+
 class _IterationCallback(ca.Callback):
     """Counts iterations and asks IPOPT to stop (nonzero return) when the stop flag is set,
-    or — for a feasibility problem (zero objective) — at the first iterate that meets every
-    constraint and bound within ``feasible_within``: any such point is a solution, and
-    IPOPT would otherwise wander on for tens of iterations (often out of feasibility again)."""
+    the deadline passed or a try's limit is reached, or — for a feasibility problem (zero
+    objective) — at the first iterate that meets every constraint and bound within
+    ``feasible_within``: any such point is a solution, and IPOPT would otherwise wander on for
+    tens of iterations (often out of feasibility again). An iterate within ``keep_within``
+    (the constraint tolerance) is kept; if ``grace`` iterations after the first such one none
+    reaches ``feasible_within``, the best kept one is the solution (IPOPT had left a feasible
+    point behind: gap 0.6 m met the tolerance at iteration 9, then wandered to 59)."""
 
     def __init__(self, nx: int, ng: int, np_: int):
         ca.Callback.__init__(self)
         self.nx, self.ng, self.np_ = nx, ng, np_
         self.stop: Optional[StopFlag] = None
-        self.iterations = 0
         self.feasible_within: Optional[float] = None
+        self.keep_within: Optional[float] = None
+        self.grace = 0
         self.bounds: Optional[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
-        self.feasible_stop = False
         self.deadline: Optional[float] = None  # time.perf_counter() value
-        self.out_of_time = False
-        self.iteration_limit: Optional[int] = None
-        self.out_of_iterations = False
+        self.limit: Optional[TryLimit] = None
+        self.reset()
         self.construct("iteration_callback", {})
+
+    def reset(self) -> None:
+        """Forget the last solve's iterates and outcome flags."""
+        self.iterations = 0
+        self.feasible_stop = self.out_of_time = self.out_of_iterations = self.stalled = False
+        self.best: list[float] = []  # smallest violation up to each iterate (ours, recomputed)
+        self.kept: Optional[tuple[float, int, np.ndarray, np.ndarray]] = None  # (v, k, x, g)
 
     def get_n_in(self) -> int:
         return ca.nlpsol_n_out()
@@ -72,18 +95,34 @@ class _IterationCallback(ca.Callback):
         if self.deadline is not None and time.perf_counter() > self.deadline:
             self.out_of_time = True
             return [1]
-        if self.iteration_limit is not None and self.iterations > self.iteration_limit:
+        if self.limit is not None and self.iterations > self.limit.iterations:
             self.out_of_iterations = True
             return [1]
-        if self.feasible_within is not None and self.bounds is not None:
-            lbx, ubx, lbg, ubg = self.bounds
-            x = np.asarray(arg[ca.nlpsol_out().index("x")]).ravel()
-            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-            worst = max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
-                        float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
-            if np.all(np.isfinite(x)) and worst <= self.feasible_within:
+        if self.bounds is None:
+            return [0]
+        lbx, ubx, lbg, ubg = self.bounds
+        x = np.asarray(arg[ca.nlpsol_out().index("x")]).ravel()
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        worst = max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
+                    float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+        if not np.all(np.isfinite(x)) or not np.isfinite(worst):
+            worst = np.inf
+        self.best.append(min(worst, self.best[-1]) if self.best else worst)
+        if self.feasible_within is not None:
+            if worst <= self.feasible_within:
                 self.feasible_stop = True
                 return [1]
+            if self.keep_within is not None and worst <= self.keep_within:
+                if self.kept is None or worst < self.kept[0]:
+                    first = self.kept[1] if self.kept else self.iterations
+                    self.kept = (worst, first, x.copy(), g.copy())
+            if self.kept is not None and self.iterations - self.kept[1] >= self.grace:
+                self.feasible_stop = True
+                return [1]
+        w = self.limit.stall_window if self.limit is not None else 0
+        if w and len(self.best) > w and self.best[-1] > self.limit.stall_factor * self.best[-1 - w]:
+            self.stalled = True
+            return [1]
         return [0]
 
 
@@ -130,35 +169,42 @@ class CompiledProblem:
 
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
               stop: Optional[StopFlag] = None, deadline: Optional[float] = None,
-              iteration_limit: Optional[int] = None) -> SolveOutcome:
-        """Solve from x0; `deadline` (a time.perf_counter() value) and `iteration_limit` end
-        the solve early (below IPOPT's own max_wall_time and max_iter)."""
+              limit: Optional[TryLimit] = None) -> SolveOutcome:
+        """Solve from x0; `deadline` (a time.perf_counter() value) and `limit` end the solve
+        early (below IPOPT's own max_wall_time and max_iter)."""
         lbg, ubg = self.form.constraints.bounds()
         cb = self.callback
         with self._lock:
-            cb.stop, cb.iterations, cb.feasible_stop = stop, 0, False
-            cb.deadline, cb.out_of_time = deadline, False
-            cb.iteration_limit, cb.out_of_iterations = iteration_limit, False
+            cb.reset()
+            cb.stop, cb.deadline, cb.limit = stop, deadline, limit
             cb.feasible_within = (self.options.feasible_stop_tolerance
                                   if self.stop_when_feasible else None)
+            cb.keep_within = 0.5 * self.options.constraint_tolerance
+            cb.grace = self.options.feasible_grace_iterations
             cb.bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
             start = time.perf_counter()
             result = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             elapsed = time.perf_counter() - start
             stats = self.solver.stats()
-            feasible_stop, out_of_time, out_of_iterations = (cb.feasible_stop, cb.out_of_time,
-                                                             cb.out_of_iterations)
-            cb.stop, cb.bounds, cb.deadline = None, None, None
+            flags = (cb.feasible_stop, cb.out_of_time, cb.out_of_iterations, cb.stalled)
+            kept = cb.kept
+            cb.stop, cb.bounds, cb.deadline, cb.limit = None, None, None, None
+        feasible_stop, out_of_time, out_of_iterations, stalled = flags
+        x, g = np.asarray(result["x"]).ravel(), np.asarray(result["g"]).ravel()
         status = str(stats.get("return_status", "unknown"))
         user_stop = status == "User_Requested_Stop"
         if user_stop and feasible_stop:
             status = FEASIBLE_STOP_STATUS
+            if kept is not None and kept[0] > self.options.feasible_stop_tolerance:
+                x, g = kept[2], kept[3]  # IPOPT left it behind: the best iterate within tolerance
         elif user_stop and out_of_time:
             status, user_stop = "Maximum_WallTime_Exceeded", False
         elif user_stop and out_of_iterations:
             status, user_stop = "Maximum_Iterations_Exceeded", False
+        elif user_stop and stalled:
+            status, user_stop = STALLED_STATUS, False
         return SolveOutcome(
-            x=np.asarray(result["x"]).ravel(), g=np.asarray(result["g"]).ravel(), status=status,
+            x=x, g=g, status=status,
             ipopt_success=status in SUCCESS_STATUSES,
             iterations=int(stats.get("iter_count", cb.iterations)),
             solve_time_s=elapsed, objective=float(result["f"]),

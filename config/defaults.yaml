@@ -34,8 +34,10 @@ schedule:
   max_iterations_per_try: 100            # auto: a candidate not converged by then gives way to the next
                                          # (successful solves of the corpus take 5-35 iterations)
   stall_window: 25                       # auto: a try (but the last) also gives way once its smallest
-  stall_factor: 0.5                      # violation has not halved in this many iterations (failing
-                                         # tries of the corpus plateau by 30-40; none that succeeded did)
+  stall_factor: 0.7                      # violation has not fallen below this share of its value this
+                                         # many iterations before (failing tries of the corpus plateau
+                                         # by iteration 30-45; a 3 m hop converging slowly in 68 fell
+                                         # by half: 0.5 stopped it)
   max_tries: 3                           # auto: at most this many candidates are solved per request
   max_turn_error: 0.03                   # rad: auto knots give a turning flight enough intervals that the
                                          # integrator's error (about turn^3 / (6 n^2)) stays below this
@@ -59,8 +61,9 @@ solver:
   stop_at_first_feasible: true           # zero-cost problems: stop at the first iterate within ...
   feasible_stop_tolerance: 1.0e-9        # ... this violation (any feasible point solves them); IPOPT
                                          # otherwise wanders on for 50-170 iterations on sensed maps
-  feasible_grace_iterations: 3           # ... or, this many iterations after the first iterate within
-                                         # half the constraint tolerance, the best such iterate
+  feasible_grace_iterations: 5           # ... or the best iterate within half the constraint tolerance
+                                         # once IPOPT leaves that region, or this many iterations after
+                                         # the first one there
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces

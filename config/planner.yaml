@@ -4,6 +4,10 @@
 planner_node:
   ros__parameters:
     frame_id: map                       # the planning frame; inputs in another frame are refused
+    spin_period: 0.1                    # s: the executor spins in slices this long (signals are
+                                        # handled between them)
+    shutdown_timeout: 1.0               # s: on SIGINT/SIGTERM/SIGHUP the running solve is stopped and
+                                        # the process exits about this soon (a build is abandoned)
     default_task: obstacle              # shipped task name or task file: terrain used without a
                                         # height map, plus formulation/guess/validation settings
     use_goal_orientation: false         # true: the final orientation equals the goal pose's
@@ -53,10 +57,14 @@ planner_node:
 simulator_node:
   ros__parameters:
     frame_id: map
+    spin_period: 0.1                    # s, as planner_node's
+    shutdown_timeout: 1.0               # s, as planner_node's (a running integration is abandoned)
     default_task: obstacle              # robot model, terrain and validation tolerances
     plan_topic: /planner_node/plan
     forces_topic: /planner_node/contact_forces
     contact_speed: 1.0e-6               # m/s: the foot is in contact where it does not move
+    rest_speed: 1.0e-4                  # m/s and rad/s: a plan ending slower claims to stop and is checked
+                                        # at rest (the planner meets v = 0 to its constraint tolerance)
     crop_margin: 1.0                    # m of height map kept around the plan for the checks
     robot:
       body_size: [0.3, 0.3, 0.55]

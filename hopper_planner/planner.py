@@ -109,8 +109,9 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float) -> P
     elif outcome.stopped:
         message = "preempted: the solve was stopped before it converged"
     elif outcome.status == STALLED_STATUS:
-        message = (f"stalled after {outcome.iterations} iterations (its violation had not halved "
-                   f"in schedule.stall_window = {task.schedule.stall_window}); largest remaining "
+        message = (f"stalled after {outcome.iterations} iterations (its violation had not fallen "
+                   f"below schedule.stall_factor = {task.schedule.stall_factor} of its value "
+                   f"{task.schedule.stall_window} iterations before); largest remaining "
                    f"violation {violation:.3g} in {group or 'bounds'}"
                    + (f" at knot {knot}" if knot is not None else ""))
     else:

@@ -46,9 +46,10 @@ class _IterationCallback(ca.Callback):
     objective) — at the first iterate that meets every constraint and bound within
     ``feasible_within``: any such point is a solution, and IPOPT would otherwise wander on for
     tens of iterations (often out of feasibility again). An iterate within ``keep_within``
-    (the constraint tolerance) is kept; if ``grace`` iterations after the first such one none
-    reaches ``feasible_within``, the best kept one is the solution (IPOPT had left a feasible
-    point behind: gap 0.6 m met the tolerance at iteration 9, then wandered to 59)."""
+    (the constraint tolerance) is kept; when a later one leaves that region, or ``grace``
+    iterations after the first none has reached ``feasible_within``, the best kept one is the
+    solution (gap 0.6 m met the tolerance at iteration 9, then wandered on to 59). While
+    IPOPT closes in (usually 1e-9 within two iterations) it goes on: the plan stays exact."""
 
     def __init__(self, nx: int, ng: int, np_: int):
         ca.Callback.__init__(self)
@@ -67,6 +68,7 @@ class _IterationCallback(ca.Callback):
         """Forget the last solve's iterates and outcome flags."""
         self.iterations = 0
         self.feasible_stop = self.out_of_time = self.out_of_iterations = self.stalled = False
+        self.use_kept = False  # the solution is the kept iterate, not IPOPT's last
         self.best: list[float] = []  # smallest violation up to each iterate (ours, recomputed)
         self.kept: Optional[tuple[float, int, np.ndarray, np.ndarray]] = None  # (v, k, x, g)
 
@@ -112,12 +114,14 @@ class _IterationCallback(ca.Callback):
             if worst <= self.feasible_within:
                 self.feasible_stop = True
                 return [1]
-            if self.keep_within is not None and worst <= self.keep_within:
-                if self.kept is None or worst < self.kept[0]:
-                    first = self.kept[1] if self.kept else self.iterations
-                    self.kept = (worst, first, x.copy(), g.copy())
-            if self.kept is not None and self.iterations - self.kept[1] >= self.grace:
-                self.feasible_stop = True
+            within = self.keep_within is not None and worst <= self.keep_within
+            if within and (self.kept is None or worst < self.kept[0]):
+                first = self.kept[1] if self.kept else self.iterations
+                self.kept = (worst, first, x.copy(), g.copy())
+            # IPOPT left the feasible region again, or lingers in it without closing in
+            if self.kept is not None and (not within
+                                          or self.iterations - self.kept[1] >= self.grace):
+                self.feasible_stop = self.use_kept = True
                 return [1]
         w = self.limit.stall_window if self.limit is not None else 0
         if w and len(self.best) > w and self.best[-1] > self.limit.stall_factor * self.best[-1 - w]:
@@ -187,7 +191,7 @@ class CompiledProblem:
             elapsed = time.perf_counter() - start
             stats = self.solver.stats()
             flags = (cb.feasible_stop, cb.out_of_time, cb.out_of_iterations, cb.stalled)
-            kept = cb.kept
+            kept = cb.kept if cb.use_kept else None
             cb.stop, cb.bounds, cb.deadline, cb.limit = None, None, None, None
         feasible_stop, out_of_time, out_of_iterations, stalled = flags
         x, g = np.asarray(result["x"]).ravel(), np.asarray(result["g"]).ravel()
@@ -195,7 +199,7 @@ class CompiledProblem:
         user_stop = status == "User_Requested_Stop"
         if user_stop and feasible_stop:
             status = FEASIBLE_STOP_STATUS
-            if kept is not None and kept[0] > self.options.feasible_stop_tolerance:
+            if kept is not None:
                 x, g = kept[2], kept[3]  # IPOPT left it behind: the best iterate within tolerance
         elif user_stop and out_of_time:
             status, user_stop = "Maximum_WallTime_Exceeded", False

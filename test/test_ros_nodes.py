@@ -311,7 +311,11 @@ def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
     assert np.allclose([twist.linear.x, twist.linear.y, twist.linear.z], 0.0, atol=1e-6)
     assert np.allclose([end.transforms[0].translation.y, end.transforms[0].translation.z],
                        [3.6, 1.1], atol=1e-6)
-    assert wait_for(lambda: client.count("verdict") > verdicts, TIMEOUT)
-    verdict = conv.status_values(client.last("verdict"))
+    # the verdict on this plan (a late one on the previous test's republished plans may come
+    # first: it is matched by the plan's stamp)
+    key = conv.stamp_key(client.last("plan").header.stamp)
+    assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT)
+    verdict = conv.status_values(_verdict_for(client, key))
     assert verdict["feasible"] == "True", verdict
+    assert verdict.get("check.rest_holds", "").startswith("ok"), verdict
     assert verdict["check.rest_holds"].startswith("ok") and float(verdict["final_speed_mps"]) < 0.05

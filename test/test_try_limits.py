@@ -36,21 +36,23 @@ def _feed(cb, violations):
 def test_the_first_iterate_within_the_stop_tolerance_ends_the_solve():
     cb = _callback()
     assert _feed(cb, [1.0, 1e-3, 1e-10, 1e-12]) == 3
-    assert cb.feasible_stop and cb.kept is None
+    assert cb.feasible_stop and cb.kept is None and not cb.use_kept
 
 
-def test_a_feasible_iterate_ipopt_leaves_behind_is_the_solution_after_the_grace():
-    """Met the tolerance at iteration 2, then wandered off: stop 3 iterations later and keep
-    the best iterate within tolerance (not the last one)."""
+def test_a_feasible_iterate_ipopt_leaves_behind_is_the_solution():
+    """Met the tolerance at iterations 2 and 3, then left it: stop at once, with the best
+    iterate within tolerance (not the last one)."""
     cb = _callback()
     stopped = _feed(cb, [1.0, 2e-5, 1e-5, 1e-2, 1e-1, 1e-1, 1e-1])
-    assert stopped == 5 and cb.feasible_stop
+    assert stopped == 4 and cb.feasible_stop and cb.use_kept
     assert cb.kept[0] == pytest.approx(1e-5) and float(cb.kept[3][0]) == pytest.approx(1e-5)
 
 
-def test_without_a_grace_period_the_solve_goes_on():
-    cb = _callback(grace=10)
-    assert _feed(cb, [1.0, 2e-5, 1e-2, 1e-1, 1e-1, 1e-1]) is None
+def test_closing_in_goes_on_to_the_stop_tolerance_and_lingering_ends_after_the_grace():
+    cb = _callback(grace=3)
+    assert _feed(cb, [1.0, 2e-5, 1e-7, 1e-10]) == 4 and not cb.use_kept  # IPOPT's own, exact
+    cb = _callback(grace=3)
+    assert _feed(cb, [1.0, 2e-5, 1e-5, 1e-5, 1e-5, 1e-5]) == 5
 
 
 def test_a_try_stalls_when_its_violation_does_not_halve_within_the_window():
@@ -63,7 +65,7 @@ def test_a_try_stalls_when_its_violation_does_not_halve_within_the_window():
 
 
 def test_a_stalled_candidate_gives_way_to_the_next():
-    """Three 0.15 m stairs with 4 steps plateau near a 0.5 m violation; the search stops that
+    """Three 0.15 m stairs with 4 steps plateau near a 0.6 m violation; the search stops that
     try long before max_iterations_per_try and plans with the next candidate."""
     data = {
         "initial": {"com": [0.0, 0.0, 1.1], "velocity": [0, 0, 0],

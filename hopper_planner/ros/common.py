@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
+import sys
 import threading
 import time
 from collections import OrderedDict
@@ -43,7 +45,12 @@ DESCRIPTIONS = {
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
+    "rest_speed": "final CoM speed (m/s) and body rate (rad/s) below which a plan claims to stop "
+                  "and is checked at rest",
     "crop_margin": "metres of height map kept around a plan for its checks",
+    "spin_period": "s: the executor spins in slices this long; signals are handled between them",
+    "shutdown_timeout": "s: on SIGINT, SIGTERM or SIGHUP the work in progress is stopped and the "
+                        "process exits within this",
 }
 TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial", "goal")
 DYNAMIC = ("schedule.steps", "schedule.knots_per_phase")  # an integer or "auto"
@@ -87,21 +94,49 @@ def config_defaults(node_name: str) -> dict[str, Any]:
     return _flatten(data[node_name]["ros__parameters"])
 
 
+def _is_real(value: Any) -> bool:
+    """A float default, or a list of them: whole numbers are accepted for it (80 for 80.0)."""
+    items = value if isinstance(value, list) else [value]
+    return bool(items) and all(isinstance(v, float) for v in items)
+
+
 def declare_from_config(node: Node, node_name: str) -> None:
     for name, value in config_defaults(node_name).items():
         section = name.split(".")[0]
+        # real-valued parameters take any type at declaration and are checked by
+        # parameter_values: ROS would refuse `-p robot.mass:=80` (an integer) with a traceback
         node.declare_parameter(name, value, ParameterDescriptor(
             name=name, description=DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, "")),
-            dynamic_typing=name in DYNAMIC))
+            dynamic_typing=name in DYNAMIC or _is_real(value)))
+
+
+def _as_real(name: str, value: Any, default: Any) -> Any:
+    """`value` as the float (or float list) its default is; HopperPlannerError otherwise."""
+    def one(v: Any) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise HopperPlannerError(f"{name}: expected a number, got {v!r}")
+        return float(v)
+    if isinstance(default, list):
+        if not isinstance(value, (list, tuple)) and not hasattr(value, "tolist"):
+            raise HopperPlannerError(f"{name}: expected a list of {len(default)} numbers, got "
+                                     f"{value!r}")
+        return [one(v) for v in (value.tolist() if hasattr(value, "tolist") else value)]
+    return one(value)
 
 
 def parameter_values(node: Node, node_name: str, changes: Optional[list] = None) -> dict[str, Any]:
-    """Current parameter values (with pending `changes` applied), dotted names."""
-    values = {name: node.get_parameter(name).value for name in config_defaults(node_name)}
+    """Current parameter values (with pending `changes` applied), dotted names; whole numbers
+    given for real-valued parameters become floats, other types are refused."""
+    defaults = config_defaults(node_name)
+    values = {name: node.get_parameter(name).value for name in defaults}
     for parameter in changes or []:
         values[parameter.name] = parameter.value
-    return {k: (list(v) if isinstance(v, (tuple, list)) or hasattr(v, "tolist") else v)
-            for k, v in values.items()}
+    out = {}
+    for k, v in values.items():
+        if _is_real(defaults[k]):
+            v = _as_real(k, v, defaults[k])
+        out[k] = list(v) if isinstance(v, (tuple, list)) or hasattr(v, "tolist") else v
+    return out
 
 
 def nested(values: dict[str, Any], sections: tuple[str, ...]) -> dict[str, Any]:
@@ -148,6 +183,11 @@ class SettingsNode(Node):
         settings = self._load(values)  # raises before anything changes
         with self._lock:
             self._settings = settings
+
+    def stop_worker(self, timeout: float) -> bool:
+        """Stop the node's running work and join it within `timeout` s; True when it ended."""
+        worker = getattr(self, "_worker", None)
+        return worker is None or worker.shutdown(timeout)
 
 
 def read_height_map(msg: Any, frame: str, limits: GridOptions) -> HeightGrid:
@@ -249,24 +289,60 @@ class BackgroundSpin:
         return bool(self.executor.shutdown(timeout_sec=timeout))
 
 
+PROCESS_PARAMETERS = ("spin_period", "shutdown_timeout")  # run_node's, both > 0
+EXIT_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")  # what systemd, docker stop, launch and a terminal send
+
+
 def run_node(node_class: type, args: Optional[list[str]] = None) -> None:
-    """The console-script main of a node: spin until Ctrl-C or an external shutdown, then
-    stop its worker and shut rclpy down (no traceback for a configuration error either)."""
+    """The console-script main of a node: spin until SIGINT, SIGTERM or SIGHUP (or an external
+    shutdown), then stop its worker and shut rclpy down — within the node's
+    ``shutdown_timeout``, exit status 0, no traceback. A configuration error exits with
+    status 2 after its message (launch and systemd see it).
+
+    Signals are ours, not rclpy's: the executor spins in short slices, so the main thread
+    runs the Python handler at once even while the worker thread solves (with rclpy's
+    handlers a SIGTERM during a solve was sometimes noticed only at the next message). A
+    worker still inside an uninterruptible NLP build by then is abandoned: the process ends
+    with os._exit after rclpy's shutdown, so interpreter finalisation never meets CasADi
+    objects in use (which aborted with "pure virtual method called")."""
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
-    node = None
+    stop = threading.Event()
+    for name in EXIT_SIGNALS:  # before anything slow: a signal during start-up ends it cleanly too
+        signal.signal(getattr(signal, name), lambda *_: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node, status, finished = None, 0, True
     try:
+        if stop.is_set():
+            return
         node = node_class()
+        period = float(node.get_parameter("spin_period").value)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=period)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except HopperPlannerError as error:
-        print(f"{node_class.__name__}: error: {error}")
+        print(f"{node_class.__name__}: error: {error}", flush=True)
+        status = 2
     finally:
         if node is not None:
-            node.destroy_node()
+            timeout = float(node.get_parameter("shutdown_timeout").value)
+            finished = node.stop_worker(timeout)
+            if finished:
+                node.destroy_node()
+            else:
+                node.get_logger().warning(f"work still running after {timeout} s (an NLP "
+                                          "build cannot be interrupted): exiting without it")
         rclpy.try_shutdown()
+    if not finished:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    if status:
+        sys.exit(status)

@@ -50,7 +50,7 @@ def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
     for name in ("quaternion_tolerance", "height_map.crop_margin", "height_map.crop_quantum",
-                 "markers.force_scale"):
+                 "markers.force_scale") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
     for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):

@@ -39,7 +39,7 @@ class Settings:
 def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
-    for name in ("contact_speed", "crop_margin"):
+    for name in ("contact_speed", "rest_speed", "crop_margin") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
     base = common.task_data(common.base_task_data(values["default_task"]), values)
@@ -124,7 +124,7 @@ class SimulatorNode(common.SettingsNode):
         # also simulated on after its end (goal.rest), to see that it stays stopped
         still = max(np.linalg.norm(plan.velocity[-1]), np.linalg.norm(plan.omega_body[-1]))
         data["goal"] = dict(settings.base.get("goal", {}), com=plan.com[-1].tolist())
-        if still <= settings["contact_speed"]:
+        if still <= settings["rest_speed"]:
             data["goal"]["rest"] = True
         else:
             data["goal"].update(rest=False, velocity=plan.velocity[-1].tolist(),

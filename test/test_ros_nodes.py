@@ -319,3 +319,42 @@ def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
     assert verdict["feasible"] == "True", verdict
     assert verdict.get("check.rest_holds", "").startswith("ok"), verdict
     assert verdict["check.rest_holds"].startswith("ok") and float(verdict["final_speed_mps"]) < 0.05
+
+
+def _messages(client) -> list[str]:
+    with client.lock:
+        return [m.status[0].message if m.status else "" for m in client.got["status"]]
+
+
+def test_odometry_out_of_order_from_the_future_or_impossibly_fast_is_refused(system):
+    """Each refusal keeps the start in use and says why in a failed status (input odom)."""
+    from builtin_interfaces.msg import Time
+    from nav_msgs.msg import Odometry
+
+    planner, _, client = system
+
+    def odometry(y: float, stamp_shift_s: float = 0.0, vy: float = 0.0, wz: float = 0.0):
+        msg = Odometry(header=client.header())
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        ns += int(stamp_shift_s * 1e9)
+        msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        msg.pose.pose.position.y, msg.pose.pose.position.z = y, 1.1
+        msg.pose.pose.orientation.w = 1.0
+        msg.twist.twist.linear.y, msg.twist.twist.angular.z = vy, wz
+        return msg
+
+    client.odom_pub.publish(odometry(-1.3))
+    assert wait_for(lambda: planner._start is not None and abs(planner._start.com[1] + 1.3) < 1e-12,
+                    10.0)
+    for bad, needle in ((odometry(-1.0, -60.0), "out of order"),
+                        (odometry(-1.0, 30.0), "in the future"),
+                        (odometry(-1.0, vy=100.0), "speed 100 is beyond odometry.max_speed"),
+                        (odometry(-1.0, vy=1e300), "odometry.max_speed"),
+                        (odometry(-1.0, wz=50.0), "beyond odometry.max_angular_speed")):
+        count = len(client.states())
+        client.odom_pub.publish(bad)
+        assert wait_for(lambda: any(needle in m for m in _messages(client)[count:]), 10.0), \
+            (needle, _messages(client)[count:])
+        assert abs(planner._start.com[1] + 1.3) < 1e-12            # the start in use is kept
+    client.odom_pub.publish(odometry(-1.2, 0.5))                     # newer and plausible
+    assert wait_for(lambda: abs(planner._start.com[1] + 1.2) < 1e-12, 10.0)

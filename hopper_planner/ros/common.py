@@ -42,6 +42,9 @@ DESCRIPTIONS = {
     "initial": "start state used until an Odometry message arrives",
     "height_map": "limits and cropping of incoming height maps",
     "markers": "RViz marker appearance",
+    "odometry": "which odometry may replace the start: max_future (s ahead of the node's clock), "
+                "max_speed (m/s), max_angular_speed (rad/s); older stamps than the one in use "
+                "are ignored",
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
@@ -215,6 +218,27 @@ def base_task_data(default_task: str) -> dict[str, Any]:
 def task_data(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
     """The base task with the node's robot/schedule/solver/cost/initial parameters applied."""
     return merge(base, nested(values, TASK_SECTIONS))
+
+
+def check_odometry(start: Any, stamp: tuple[int, int], last: Optional[tuple[int, int]],
+                   now_ns: int, settings: Any) -> None:
+    """MessageError unless an odometry start state may replace the one in use: not older than
+    it (out of order), not more than ``odometry.max_future`` s ahead of this node's clock, and
+    moving no faster than ``odometry.max_speed`` / ``max_angular_speed`` (beyond any hop: the
+    solve would only fail, slowly)."""
+    if last is not None and stamp < last:
+        raise conv.MessageError(
+            f"stamped {(last[0] - stamp[0]) + (last[1] - stamp[1]) * 1e-9:.3f} s before the "
+            "odometry in use (out of order)")
+    ahead = (stamp[0] * 1_000_000_000 + stamp[1] - now_ns) * 1e-9
+    if ahead > settings["odometry.max_future"]:
+        raise conv.MessageError(f"stamped {ahead:.3f} s in the future (odometry.max_future "
+                                f"{settings['odometry.max_future']} s)")
+    for name, value, limit in (("speed", np.linalg.norm(start.velocity), "odometry.max_speed"),
+                               ("angular speed", np.linalg.norm(start.angular_velocity),
+                                "odometry.max_angular_speed")):
+        if not value <= settings[limit]:
+            raise conv.MessageError(f"{name} {value:.3g} is beyond {limit} ({settings[limit]})")
 
 
 def check_frame(frame: str, expected: str, what: str) -> Optional[str]:

@@ -50,7 +50,8 @@ def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
     for name in ("quaternion_tolerance", "height_map.crop_margin", "height_map.crop_quantum",
-                 "markers.force_scale") + common.PROCESS_PARAMETERS:
+                 "markers.force_scale", "odometry.max_future", "odometry.max_speed",
+                 "odometry.max_angular_speed") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
     for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):
@@ -81,6 +82,7 @@ class PlannerNode(common.SettingsNode):
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_stamp: Optional[str] = None
         self._start: Optional[conv.StartState] = None
+        self._odometry_stamp: Optional[tuple[int, int]] = None  # of the start in use
         latched = common.latched()
         self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
         self._pub_forces = self.create_publisher(JointTrajectory, "~/contact_forces", latched)
@@ -122,17 +124,21 @@ class PlannerNode(common.SettingsNode):
 
     def _on_odometry(self, msg: Odometry) -> None:
         settings = self._settings
+        stamp = conv.stamp_key(msg.header.stamp)
         try:
             reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "odometry")
             if reason:
                 raise conv.MessageError(reason)
             start = conv.start_from_odometry(msg, settings["quaternion_tolerance"])
+            common.check_odometry(start, stamp, self._odometry_stamp,
+                                  self.get_clock().now().nanoseconds, settings)
         except conv.MessageError as error:
+            self.get_logger().warning(f"odometry refused: {error}")
             self._status("failed", f"odometry refused: {error}; keeping the previous start",
-                         input="odom")
+                         input="odom", odom_stamp="{}.{:09d}".format(*stamp))
             return
         with self._lock:
-            self._start = start
+            self._start, self._odometry_stamp = start, stamp
 
     def _on_goal(self, msg: PoseStamped) -> None:
         settings = self._settings

@@ -71,6 +71,8 @@ simulator_node:
     rest_speed: 1.0e-4                  # m/s and rad/s: a plan ending slower claims to stop and is checked
                                         # at rest (the planner meets v = 0 to its constraint tolerance)
     crop_margin: 1.0                    # m of height map kept around the plan for the checks
+    budget: 10.0                        # s per verdict: a plan whose re-integration takes longer (absurd
+                                        # forces make the steps tiny) gets "cannot validate: budget exceeded"
     robot:
       body_size: [0.3, 0.3, 0.55]
       mass: 80.0

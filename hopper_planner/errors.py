@@ -23,3 +23,7 @@ class TerrainError(HopperPlannerError, ValueError):
 
 class SolveError(HopperPlannerError, RuntimeError):
     """The planner could not produce a plan it stands behind (infeasible, stopped, failed)."""
+
+
+class BudgetExceeded(HopperPlannerError, RuntimeError):
+    """Work stopped because its time budget ran out or it was asked to stop."""

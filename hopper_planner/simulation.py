@@ -13,13 +13,15 @@ quaternion renormalised at every knot, from the task's initial state.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from hopper_planner import quaternion as Q
+from hopper_planner.errors import BudgetExceeded
 from hopper_planner.model import RobotModel
 from hopper_planner.plan import Plan
 from hopper_planner.options import SimulationOptions
@@ -47,8 +49,23 @@ def piecewise_linear(t_knots: np.ndarray, values: np.ndarray, t: np.ndarray) -> 
     return np.stack([np.interp(t, t_knots, values[:, i]) for i in range(values.shape[1])], -1)
 
 
+@dataclass(frozen=True)
+class Budget:
+    """How long a simulation may run: until `deadline` (a time.perf_counter() value) and
+    while `stop` (anything with is_set()) is not set; checked at every right-hand side."""
+
+    deadline: Optional[float] = None
+    stop: Any = None
+
+    def check(self) -> None:
+        if self.stop is not None and self.stop.is_set():
+            raise BudgetExceeded("stopped")
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise BudgetExceeded("time budget exceeded")
+
+
 def _rhs(robot: RobotModel, plan: Plan, knot: int, torque: TorqueModel,
-         knot_torques: np.ndarray):
+         knot_torques: np.ndarray, budget: Budget = Budget()):
     inertia = robot.inertia_diagonal
     t0, t1 = plan.t[knot], plan.t[knot + 1]
     f0, f1 = plan.force[knot], plan.force[knot + 1]
@@ -57,6 +74,7 @@ def _rhs(robot: RobotModel, plan: Plan, knot: int, torque: TorqueModel,
     gravity = np.array([0.0, 0.0, -robot.gravity])
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        budget.check()  # absurd forces make the adaptive steps tiny: a bounded wait, not a hang
         s = (t - t0) / (t1 - t0)
         c, v, q, w = y[0:3], y[3:6], y[6:10], y[10:13]
         f = (1.0 - s) * f0 + s * f1
@@ -73,8 +91,9 @@ def _rhs(robot: RobotModel, plan: Plan, knot: int, torque: TorqueModel,
 
 
 def simulate(robot: RobotModel, initial: "InitialState", plan: Plan, options: SimulationOptions,
-             torque: TorqueModel = "foot") -> Trajectory:
-    """Integrate the plan's forces from the task's initial state."""
+             torque: TorqueModel = "foot", budget: Budget = Budget()) -> Trajectory:
+    """Integrate the plan's forces from the task's initial state; BudgetExceeded when
+    `budget` runs out first."""
     knot_torques = Q.rotate_inverse(plan.quat_wxyz, np.cross(plan.foot - plan.com, plan.force))
     y = np.concatenate([initial.com, initial.velocity, initial.orientation,
                         initial.angular_velocity]).astype(float)
@@ -82,7 +101,7 @@ def simulate(robot: RobotModel, initial: "InitialState", plan: Plan, options: Si
     ts, ys, knot_index = [plan.t[:1]], [y[None, :]], [0]
     for k in range(plan.n_knots - 1):
         t_eval = np.linspace(plan.t[k], plan.t[k + 1], samples + 1)[1:]
-        sol = solve_ivp(_rhs(robot, plan, k, torque, knot_torques), (plan.t[k], plan.t[k + 1]),
+        sol = solve_ivp(_rhs(robot, plan, k, torque, knot_torques, budget), (plan.t[k], plan.t[k + 1]),
                         y, method=options.method, t_eval=t_eval, rtol=options.rtol,
                         atol=options.atol)
         if not sol.success:
@@ -102,7 +121,7 @@ def simulate(robot: RobotModel, initial: "InitialState", plan: Plan, options: Si
 
 
 def hold(robot: RobotModel, trajectory: Trajectory, foot: np.ndarray, force: np.ndarray,
-         duration: float, options: SimulationOptions) -> Trajectory:
+         duration: float, options: SimulationOptions, budget: Budget = Budget()) -> Trajectory:
     """Continue a simulated trajectory for `duration` seconds with the foot fixed at `foot`
     (3,) and the contact force held at `force` (3,), the torque about the simulated CoM: what
     happens after a plan that ends at rest, if the robot keeps pushing as it ended."""
@@ -110,6 +129,7 @@ def hold(robot: RobotModel, trajectory: Trajectory, foot: np.ndarray, force: np.
     gravity = np.array([0.0, 0.0, -robot.gravity])
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        budget.check()
         c, v, q, w = y[0:3], y[3:6], y[6:10], y[10:13]
         tau = Q.rotate_inverse(q, np.cross(foot - c, force))
         q_dot = 0.5 * Q.multiply(q, np.concatenate([[0.0], w]))

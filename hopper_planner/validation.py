@@ -23,7 +23,7 @@ import numpy as np
 from hopper_planner import quaternion as Q
 from hopper_planner.plan import Plan
 from hopper_planner.options import ValidationOptions
-from hopper_planner.simulation import Trajectory, hold, piecewise_linear, simulate, tilt
+from hopper_planner.simulation import Budget, Trajectory, hold, piecewise_linear, simulate, tilt
 from hopper_planner.task import Task
 
 _NORMAL_STEP = 1e-4  # m, central differences of the surface for its normal
@@ -259,7 +259,8 @@ def compute_metrics(task: Task, plan: Plan, sim: Trajectory, replay: Trajectory)
                    final_tilt=float(tilt(sim.quat_wxyz[-1])))
 
 
-def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOptions) -> list[Check]:
+def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOptions,
+                    budget: Budget = Budget()) -> list[Check]:
     """The final state the goal asks for, on the *simulated* motion: velocity and body rate at
     the last knot and, for a rest goal, the tilt and what happens after the plan — simulated on
     for ``rest_hold_time`` with the final force held, the robot must stay where it is."""
@@ -284,7 +285,7 @@ def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOpti
                          f"simulated final tilt {np.degrees(lean):.2f} deg, at most "
                          f"{np.degrees(goal.max_tilt):.2f} (goal.max_tilt)", kind="simulation"))
         after = hold(task.robot, sim, plan.foot[-1], plan.force[-1], opt.rest_hold_time,
-                     opt.simulation())
+                     opt.simulation(), budget)
         drift = float(np.max(np.linalg.norm(after.com - after.com[0], axis=1)))
         speed = float(np.max(np.linalg.norm(after.velocity, axis=1)))
         rate = float(np.max(np.linalg.norm(after.omega_body, axis=1)))
@@ -300,8 +301,9 @@ def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOpti
 
 
 def validate(task: Task, plan: Plan, opt: ValidationOptions,
-             map_uncertainty: Optional[float] = None) -> Verdict:
-    """Re-integrate `plan` from `task`'s initial state and run every check.
+             map_uncertainty: Optional[float] = None, budget: Budget = Budget()) -> Verdict:
+    """Re-integrate `plan` from `task`'s initial state and run every check; BudgetExceeded
+    when the simulations outrun `budget` (absurd forces make the integrator crawl).
 
     `map_uncertainty` (m): how well the map the plan was made on knows the ground — a foot
     cannot be placed closer to the truth than that, so the contact and penetration tolerances
@@ -314,12 +316,13 @@ def validate(task: Task, plan: Plan, opt: ValidationOptions,
         opt = dataclasses.replace(
             opt, contact_height_tolerance=opt.contact_height_tolerance + map_uncertainty,
             penetration_tolerance=opt.penetration_tolerance + map_uncertainty)
-    sim = simulate(task.robot, task.initial, plan, opt.simulation(), torque="foot")
-    replay = simulate(task.robot, task.initial, plan, opt.simulation(), torque="replay")
+    sim = simulate(task.robot, task.initial, plan, opt.simulation(), torque="foot", budget=budget)
+    replay = simulate(task.robot, task.initial, plan, opt.simulation(), torque="replay",
+                      budget=budget)
     metrics = compute_metrics(task, plan, sim, replay)
     dense = interpolate(plan, opt.samples_per_interval)
     checks = (friction_checks(task, plan, opt) + complementarity_checks(task, dense, opt)
               + terrain_checks(task, plan, dense, opt) + [kinematic_check(task, dense, opt)]
-              + tracking_checks(metrics, plan, opt) + terminal_checks(task, plan, sim, opt))
+              + tracking_checks(metrics, plan, opt) + terminal_checks(task, plan, sim, opt, budget))
     return Verdict(feasible=all(c.passed for c in checks), metrics=metrics, checks=checks,
                    simulated=sim)

@@ -358,3 +358,25 @@ def test_odometry_out_of_order_from_the_future_or_impossibly_fast_is_refused(sys
         assert abs(planner._start.com[1] + 1.3) < 1e-12            # the start in use is kept
     client.odom_pub.publish(odometry(-1.2, 0.5))                     # newer and plausible
     assert wait_for(lambda: abs(planner._start.com[1] + 1.2) < 1e-12, 10.0)
+
+
+def test_a_verdict_that_outruns_the_simulator_budget_says_so(system):
+    from rclpy.parameter import Parameter
+
+    _, simulator, client = system
+    assert wait_for(lambda: client.count("plan") > 0 and client.count("forces") > 0, TIMEOUT)
+    from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+    from ros_helpers import latched_publisher
+    plan_pub = latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan")
+    forces_pub = latched_publisher(client, JointTrajectory, "/planner_node/contact_forces")
+    assert simulator.set_parameters([Parameter("budget", value=1e-4)])[0].successful
+    try:
+        plan, forces, key = _republished(client, lambda plan, forces: None)
+        plan_pub.publish(plan)
+        forces_pub.publish(forces)
+        assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT)
+        verdict = _verdict_for(client, key)
+        assert verdict.status[0].message.endswith("cannot validate: budget exceeded (0.0001 s)")
+    finally:
+        assert simulator.set_parameters([Parameter("budget", value=10.0)])[0].successful

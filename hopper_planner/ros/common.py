@@ -51,6 +51,8 @@ DESCRIPTIONS = {
     "rest_speed": "final CoM speed (m/s) and body rate (rad/s) below which a plan claims to stop "
                   "and is checked at rest",
     "crop_margin": "metres of height map kept around a plan for its checks",
+    "budget": "s per verdict: longer re-integrations are stopped (cannot validate: budget "
+              "exceeded)",
     "spin_period": "s: the executor spins in slices this long; signals are handled between them",
     "shutdown_timeout": "s: on SIGINT, SIGTERM or SIGHUP the work in progress is stopped and the "
                         "process exits within this",

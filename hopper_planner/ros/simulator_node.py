@@ -4,6 +4,7 @@ robot parameters; the start state is the plan's first point. See msg_docs/simula
 """
 from __future__ import annotations
 
+import time
 import traceback
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -15,11 +16,12 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from hopper_planner.errors import HopperPlannerError, TerrainError
+from hopper_planner.errors import BudgetExceeded, HopperPlannerError, TerrainError
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
+from hopper_planner.simulation import Budget
 from hopper_planner.validation import Verdict, validate
 
 NODE = "simulator_node"
@@ -39,7 +41,7 @@ class Settings:
 def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
-    for name in ("contact_speed", "rest_speed", "crop_margin") + common.PROCESS_PARAMETERS:
+    for name in ("contact_speed", "rest_speed", "crop_margin", "budget") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
     base = common.task_data(common.base_task_data(values["default_task"]), values)
@@ -102,7 +104,15 @@ class SimulatorNode(common.SettingsNode):
             task = self._task_for(plan, grid, version, settings)
             if plan.n_knots < 2:
                 raise HopperPlannerError("a plan needs at least two knots")
-            verdict = validate(task, plan, task.validation)
+            budget = Budget(time.perf_counter() + settings["budget"], request.stop)
+            verdict = validate(task, plan, task.validation, budget=budget)
+        except BudgetExceeded as error:
+            reason = (f"budget exceeded ({settings['budget']} s)" if "time" in str(error)
+                      else "stopped")
+            self.get_logger().warning(f"cannot validate the plan stamped "
+                                      f"{header.stamp.sec}.{header.stamp.nanosec:09d}: {reason}")
+            self._publish_verdict(header, "ERROR", f"cannot validate: {reason}", {})
+            return
         except (HopperPlannerError, conv.MessageError, RuntimeError) as error:
             self._publish_verdict(header, "ERROR", f"cannot validate: {error}", {})
             return

@@ -18,6 +18,7 @@ import yaml
 from hopper_planner import quaternion as Q
 from hopper_planner import resources
 from hopper_planner.errors import TaskError
+from hopper_planner.limits import check_intervals, check_limits, load_limits
 from hopper_planner.model import RobotModel
 from hopper_planner.phases import PhaseSchedule
 from hopper_planner.schema import Vector, merge, parse, spec
@@ -245,6 +246,9 @@ def task_from_dict(data: Any, name: str = "task", terrain: Optional[Terrain] = N
     if terrain is not None:
         merged["terrain"] = {"ground_height": 0.0, "features": []}
     parsed: TaskFile = parse(TaskFile, merged)
+    limits = load_limits()  # checked before anything is built
+    check_limits(parsed.robot, parsed.initial, limits)
+    check_intervals(parsed.schedule.steps, parsed.schedule.knots_per_phase, limits)
     if terrain is None and parsed.terrain.height_map is not None:
         terrain = _grid_terrain(parsed, base_dir)
     elif terrain is None:
@@ -321,6 +325,7 @@ def with_schedule(task: Task, steps: int, knots_per_phase: Union[int, Sequence[i
     knots = knots_per_phase if isinstance(knots_per_phase, int) else [int(k) for k in knots_per_phase]
     if isinstance(knots, list) and len(set(knots)) == 1:
         knots = knots[0]
+    check_intervals(steps, knots, load_limits())
     concrete = task.replace(schedule=dataclasses.replace(task.schedule, steps=steps,
                                                          knots_per_phase=knots))
     check_concrete(concrete)

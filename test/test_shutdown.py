@@ -164,5 +164,10 @@ def test_runtime_whole_numbers_for_reals_are_accepted_and_other_types_refused():
             refused, = planner.set_parameters([Parameter("robot.mass", value="heavy")])
             assert not refused.successful and "expected a number" in refused.reason
             assert planner._settings.trial.robot.mass == 60.0   # unchanged
+            absurd, = planner.set_parameters([Parameter("robot.mass", value=1e9)])
+            assert not absurd.successful and "plausible range" in absurd.reason
+            huge, = planner.set_parameters([Parameter("schedule.knots_per_phase", value=1000)])
+            assert not huge.successful and "max_knots_per_phase" in huge.reason
+            assert planner._settings.trial.robot.mass == 60.0
         finally:
             planner.destroy_node()

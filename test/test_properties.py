@@ -32,15 +32,15 @@ positive = st.floats(min_value=1e-2, max_value=1e3, allow_nan=False, allow_infin
 
 @st.composite
 def valid_tasks(draw):
-    """Task dictionaries a person could write, all of them valid."""
+    """Task dictionaries a person could write, all of them valid (inside config/limits.yaml)."""
     a, b = draw(positive), draw(positive)
-    c = draw(st.floats(min_value=abs(a - b) + 1e-3, max_value=a + b))
+    c = draw(st.floats(min_value=abs(a - b) + 1e-3, max_value=min(a + b, 1e3)))
     height = draw(st.floats(min_value=0.3, max_value=2.0))
     box_z = draw(st.floats(min_value=0.05, max_value=0.4))
     body_z = draw(st.floats(min_value=0.1, max_value=2 * (height - box_z / 2) - 0.05))
     data = copy.deepcopy(BASE)
     data["robot"] = {
-        "mass": draw(positive), "inertia": [a, b, c],
+        "mass": draw(st.floats(min_value=0.5, max_value=1e3)), "inertia": [a, b, c],
         "friction_coefficient": draw(st.floats(min_value=0.05, max_value=2.0)),
         "nominal_height": height,
         "kinematic_box_size": [draw(st.floats(0.05, 1.0)), draw(st.floats(0.05, 1.0)), box_z],

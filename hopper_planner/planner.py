@@ -1,6 +1,7 @@
 """plan(task) -> Plan: build (or reuse) the NLP, guess, solve with IPOPT, read the knots out."""
 from __future__ import annotations
 
+import threading
 import time
 from collections import OrderedDict
 from typing import Optional
@@ -34,21 +35,33 @@ class Planner:
     def __init__(self, cache_size: int = 4):
         self.cache_size = cache_size
         self._cache: "OrderedDict[str, CompiledProblem]" = OrderedDict()
+        self._lock = threading.Lock()  # resize may come from another thread than the solves
+
+    def resize(self, cache_size: int) -> None:
+        """Keep at most `cache_size` compiled problems from now on (the oldest go first)."""
+        with self._lock:
+            self.cache_size = cache_size
+            self._trim()
+
+    def _trim(self) -> None:
+        while len(self._cache) > self.cache_size:
+            self._cache.popitem(last=False)
 
     def compile(self, task: Task) -> tuple[CompiledProblem, float]:
         """The compiled problem for this task's structure and the time spent building it."""
         key = _structure_key(task)
-        if key in self._cache:
-            self._cache.move_to_end(key)
-            return self._cache[key], 0.0
+        with self._lock:
+            if key in self._cache:
+                self._cache.move_to_end(key)
+                return self._cache[key], 0.0
         start = time.perf_counter()
         problem = CompiledProblem(Formulation(task), task.solver,
                                   stop_when_feasible=task.solver.stop_at_first_feasible
                                   and is_feasibility_problem(task))
         build = time.perf_counter() - start
-        self._cache[key] = problem
-        while len(self._cache) > self.cache_size:
-            self._cache.popitem(last=False)
+        with self._lock:
+            self._cache[key] = problem
+            self._trim()
         return problem, build
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None) -> Plan:

@@ -171,3 +171,24 @@ def test_runtime_whole_numbers_for_reals_are_accepted_and_other_types_refused():
             assert planner._settings.trial.robot.mass == 60.0
         finally:
             planner.destroy_node()
+
+
+def test_cache_size_set_at_runtime_takes_effect():
+    """Issue 14 (8): every runtime parameter takes effect — the compiled-NLP and terrain caches
+    shrink to a new cache_size at once and stay within it."""
+    from hopper_planner.task import load_task
+
+    with ros_context(65) as context:
+        planner = PlannerNode(context=context)
+        try:
+            for name in ("obstacle", "gap", "somersault"):
+                planner._planner.compile(load_task(name))
+            assert len(planner._planner._cache) == 3
+            ok, = planner.set_parameters([Parameter("cache_size", value=1)])
+            assert ok.successful, ok.reason
+            assert planner._planner.cache_size == 1 and len(planner._planner._cache) == 1
+            assert planner._terrains.size == 1
+            planner._planner.compile(load_task("gap"))
+            assert len(planner._planner._cache) == 1
+        finally:
+            planner.destroy_node()

@@ -32,7 +32,8 @@ DESCRIPTIONS = {
                     "map and the formulation, guess and validation settings",
     "use_goal_orientation": "constrain the final orientation to the goal pose's orientation",
     "quaternion_tolerance": "largest |norm - 1| accepted in goal and odometry quaternions",
-    "cache_size": "compiled NLPs kept in memory (one per terrain and problem structure)",
+    "cache_size": "compiled NLPs (and terrains) kept in memory, one per problem structure; a "
+                  "change takes effect at once",
     "robot": "rigid-body model (Table I of the paper)",
     "schedule": "phase schedule: steps = contact phases (or auto), knots_per_phase (or auto), "
                 "dt bounds",
@@ -257,6 +258,17 @@ class TerrainCache:
     def __init__(self, size: int):
         self.size = size
         self._items: "OrderedDict[tuple, Terrain]" = OrderedDict()
+        self._lock = threading.Lock()  # resized by a parameter change, read by the worker
+
+    def resize(self, size: int) -> None:
+        """Keep at most `size` terrains from now on (the oldest go first)."""
+        with self._lock:
+            self.size = size
+            self._trim()
+
+    def _trim(self) -> None:
+        while len(self._items) > self.size:
+            self._items.popitem(last=False)
 
     def get(self, grid: HeightGrid, options: GridOptions,
             gap_detection: Optional[GapDetection] = None) -> Terrain:
@@ -264,13 +276,14 @@ class TerrainCache:
                                   digest_size=16).digest()
         key = (grid.origin, grid.heights.shape, grid.resolution, content, repr(options),
                repr(gap_detection))
-        if key in self._items:
-            self._items.move_to_end(key)
-            return self._items[key]
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return self._items[key]
         terrain = GridTerrain(grid.heights, grid.resolution, grid.origin, options, gap_detection)
-        self._items[key] = terrain
-        while len(self._items) > self.size:
-            self._items.popitem(last=False)
+        with self._lock:
+            self._items[key] = terrain
+            self._trim()
         return terrain
 
 

@@ -98,6 +98,13 @@ class PlannerNode(common.SettingsNode):
                                f"task '{self._settings['default_task']}' (config "
                                f"{resources.config_dir()})")
 
+    def _apply_settings(self, values: dict[str, Any]) -> None:
+        super()._apply_settings(values)
+        # every runtime parameter takes effect: the caches too (the worker may be planning
+        # meanwhile: a resize only drops entries, the running solve keeps its own reference)
+        self._planner.resize(self._settings["cache_size"])
+        self._terrains.resize(self._settings["cache_size"])
+
     # -- inputs -------------------------------------------------------------------------------
     def _status(self, state: str, message: str, **values: Any) -> None:
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._settings["frame_id"])

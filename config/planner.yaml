@@ -17,10 +17,9 @@ planner_node:
       crop_margin: 1.5                  # m: maps are cropped to start/goal box plus this
       crop_quantum: 0.5                 # m: crop windows snap to this grid, so nearby goals share one NLP
     odometry:                           # an Odometry replaces the start unless refused (status, warning):
-      max_future: 1.0                   # s: stamped further ahead of this node's clock
-      max_speed: 10.0                   # m/s: faster (a 2 m hop at 45 deg takes off at 4.4 m/s)
-      max_angular_speed: 30.0           # rad/s: faster (a flip in 0.4 s of flight turns at 16)
-                                        # (a stamp older than the odometry in use: out of order)
+      max_future: 1.0                   # s: stamped further ahead of this node's clock (also refused:
+                                        # older than the odometry in use, and twists beyond the start
+                                        # limits of config/limits.yaml)
     markers:
       snapshots: 10                     # body boxes drawn along the plan
       force_scale: 0.0002               # m per N for force arrows

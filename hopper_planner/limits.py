@@ -24,11 +24,19 @@ def check_limits(robot: Any, initial: Any, limits: dict[str, Any]) -> None:
         if np.any(values < low) or np.any(values > high):
             raise TaskError(f"robot.{name}", f"{getattr(robot, name)} is outside the plausible "
                             f"range [{low}, {high}] (config/limits.yaml)")
-    for name, field, key in (("speed", "velocity", "max_speed"),
-                             ("angular speed", "angular_velocity", "max_angular_speed")):
-        value = float(np.linalg.norm(getattr(initial, field)))
-        if value > limits["initial"][key]:
-            raise TaskError(f"initial.{field}", f"{name} {value:.3g} is beyond "
+    check_twist(initial.velocity, initial.angular_velocity, limits)
+
+
+def check_twist(velocity: Any, angular_velocity: Any, limits: dict[str, Any]) -> None:
+    """TaskError when a start's velocity (3,) or body rate (3,) is beyond `limits` (a task's
+    initial state, or an odometry message that would become one)."""
+    for name, field, value, key in (("speed", "velocity", velocity, "max_speed"),
+                                    ("angular speed", "angular_velocity", angular_velocity,
+                                     "max_angular_speed")):
+        with np.errstate(over="ignore"):  # 1e300 m/s is refused as inf
+            norm = float(np.linalg.norm(np.asarray(value, float)))
+        if not norm <= limits["initial"][key]:
+            raise TaskError(f"initial.{field}", f"{name} {norm:.3g} is beyond "
                             f"{limits['initial'][key]} (config/limits.yaml initial.{key})")
 
 

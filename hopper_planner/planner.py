@@ -1,9 +1,7 @@
 """plan(task) -> Plan: build (or reuse) the NLP, guess, solve with IPOPT, read the knots out."""
 from __future__ import annotations
 
-import threading
 import time
-from collections import OrderedDict
 from typing import Optional
 
 import numpy as np
@@ -13,6 +11,7 @@ from hopper_planner.formulation import Formulation, assign_gaps
 from hopper_planner.formulation import terminal
 from hopper_planner.formulation.objective import is_feasibility_problem
 from hopper_planner.initial_guess import build_initial_guess
+from hopper_planner.lru import LruCache
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.schema import to_dict
 from hopper_planner.solver import STALLED_STATUS, CompiledProblem, StopFlag, TryLimit
@@ -33,36 +32,24 @@ class Planner:
     """Plans tasks, keeping the last few compiled problems (no global state)."""
 
     def __init__(self, cache_size: int = 4):
-        self.cache_size = cache_size
-        self._cache: "OrderedDict[str, CompiledProblem]" = OrderedDict()
-        self._lock = threading.Lock()  # resize may come from another thread than the solves
+        self._cache: LruCache[CompiledProblem] = LruCache(cache_size)
+
+    @property
+    def cache_size(self) -> int:
+        return self._cache.size
 
     def resize(self, cache_size: int) -> None:
         """Keep at most `cache_size` compiled problems from now on (the oldest go first)."""
-        with self._lock:
-            self.cache_size = cache_size
-            self._trim()
-
-    def _trim(self) -> None:
-        while len(self._cache) > self.cache_size:
-            self._cache.popitem(last=False)
+        self._cache.resize(cache_size)
 
     def compile(self, task: Task) -> tuple[CompiledProblem, float]:
         """The compiled problem for this task's structure and the time spent building it."""
         key = _structure_key(task)
-        with self._lock:
-            if key in self._cache:
-                self._cache.move_to_end(key)
-                return self._cache[key], 0.0
         start = time.perf_counter()
-        problem = CompiledProblem(Formulation(task), task.solver,
-                                  stop_when_feasible=task.solver.stop_at_first_feasible
-                                  and is_feasibility_problem(task))
-        build = time.perf_counter() - start
-        with self._lock:
-            self._cache[key] = problem
-            self._trim()
-        return problem, build
+        problem, built = self._cache.get_or_make(key, lambda: CompiledProblem(
+            Formulation(task), task.solver,
+            stop_when_feasible=task.solver.stop_at_first_feasible and is_feasibility_problem(task)))
+        return problem, time.perf_counter() - start if built else 0.0
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None) -> Plan:
         """Solve `task` — choosing its schedule when it says ``auto`` — within

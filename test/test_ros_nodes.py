@@ -348,9 +348,9 @@ def test_odometry_out_of_order_from_the_future_or_impossibly_fast_is_refused(sys
                     10.0)
     for bad, needle in ((odometry(-1.0, -60.0), "out of order"),
                         (odometry(-1.0, 30.0), "in the future"),
-                        (odometry(-1.0, vy=100.0), "speed 100 is beyond odometry.max_speed"),
-                        (odometry(-1.0, vy=1e300), "odometry.max_speed"),
-                        (odometry(-1.0, wz=50.0), "beyond odometry.max_angular_speed")):
+                        (odometry(-1.0, vy=100.0), "speed 100 is beyond 10"),
+                        (odometry(-1.0, vy=1e300), "speed inf is beyond 10"),
+                        (odometry(-1.0, wz=50.0), "angular speed 50 is beyond 30")):
         count = len(client.states())
         client.odom_pub.publish(bad)
         assert wait_for(lambda: any(needle in m for m in _messages(client)[count:]), 10.0), \

@@ -7,7 +7,6 @@ import os
 import sys
 import threading
 import time
-from collections import OrderedDict
 from typing import Any, Callable, Optional
 
 import numpy as np
@@ -17,7 +16,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hopper_planner import resources
-from hopper_planner.errors import HopperPlannerError
+from hopper_planner.errors import HopperPlannerError, TaskError
+from hopper_planner.limits import check_twist, load_limits
+from hopper_planner.lru import LruCache
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.conversions import HeightGrid
 from hopper_planner.terrain.height_map import crop_grid, require_on_map  # noqa: F401 (used by the nodes)
@@ -43,9 +44,9 @@ DESCRIPTIONS = {
     "initial": "start state used until an Odometry message arrives",
     "height_map": "limits and cropping of incoming height maps",
     "markers": "RViz marker appearance",
-    "odometry": "which odometry may replace the start: max_future (s ahead of the node's clock), "
-                "max_speed (m/s), max_angular_speed (rad/s); older stamps than the one in use "
-                "are ignored",
+    "odometry": "which odometry may replace the start: max_future (s ahead of the node's clock); "
+                "older stamps than the one in use and twists beyond config/limits.yaml are "
+                "refused",
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
@@ -224,24 +225,23 @@ def task_data(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
 
 
 def check_odometry(start: Any, stamp: tuple[int, int], last: Optional[tuple[int, int]],
-                   now_ns: int, settings: Any) -> None:
+                   now_ns: int, max_future: float) -> None:
     """MessageError unless an odometry start state may replace the one in use: not older than
-    it (out of order), not more than ``odometry.max_future`` s ahead of this node's clock, and
-    moving no faster than ``odometry.max_speed`` / ``max_angular_speed`` (beyond any hop: the
-    solve would only fail, slowly)."""
+    it (out of order), not more than `max_future` s ahead of this node's clock, and within
+    the start twists a task allows (config/limits.yaml: beyond any hop, the solve would only
+    fail, slowly)."""
     if last is not None and stamp < last:
         raise conv.MessageError(
             f"stamped {(last[0] - stamp[0]) + (last[1] - stamp[1]) * 1e-9:.3f} s before the "
             "odometry in use (out of order)")
     ahead = (stamp[0] * 1_000_000_000 + stamp[1] - now_ns) * 1e-9
-    if ahead > settings["odometry.max_future"]:
+    if ahead > max_future:
         raise conv.MessageError(f"stamped {ahead:.3f} s in the future (odometry.max_future "
-                                f"{settings['odometry.max_future']} s)")
-    for name, value, limit in (("speed", np.linalg.norm(start.velocity), "odometry.max_speed"),
-                               ("angular speed", np.linalg.norm(start.angular_velocity),
-                                "odometry.max_angular_speed")):
-        if not value <= settings[limit]:
-            raise conv.MessageError(f"{name} {value:.3g} is beyond {limit} ({settings[limit]})")
+                                f"{max_future} s)")
+    try:
+        check_twist(start.velocity, start.angular_velocity, load_limits())
+    except TaskError as error:
+        raise conv.MessageError(error.reason) from None
 
 
 def check_frame(frame: str, expected: str, what: str) -> Optional[str]:
@@ -256,19 +256,15 @@ class TerrainCache:
     an identical map republished costs nothing (its splines and compiled NLP are reused)."""
 
     def __init__(self, size: int):
-        self.size = size
-        self._items: "OrderedDict[tuple, Terrain]" = OrderedDict()
-        self._lock = threading.Lock()  # resized by a parameter change, read by the worker
+        self._items: LruCache[Terrain] = LruCache(size)
+
+    @property
+    def size(self) -> int:
+        return self._items.size
 
     def resize(self, size: int) -> None:
         """Keep at most `size` terrains from now on (the oldest go first)."""
-        with self._lock:
-            self.size = size
-            self._trim()
-
-    def _trim(self) -> None:
-        while len(self._items) > self.size:
-            self._items.popitem(last=False)
+        self._items.resize(size)
 
     def get(self, grid: HeightGrid, options: GridOptions,
             gap_detection: Optional[GapDetection] = None) -> Terrain:
@@ -276,15 +272,8 @@ class TerrainCache:
                                   digest_size=16).digest()
         key = (grid.origin, grid.heights.shape, grid.resolution, content, repr(options),
                repr(gap_detection))
-        with self._lock:
-            if key in self._items:
-                self._items.move_to_end(key)
-                return self._items[key]
-        terrain = GridTerrain(grid.heights, grid.resolution, grid.origin, options, gap_detection)
-        with self._lock:
-            self._items[key] = terrain
-            self._trim()
-        return terrain
+        return self._items.get_or_make(key, lambda: GridTerrain(
+            grid.heights, grid.resolution, grid.origin, options, gap_detection))[0]
 
 
 class BackgroundSpin:

@@ -50,8 +50,7 @@ def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
     for name in ("quaternion_tolerance", "height_map.crop_margin", "height_map.crop_quantum",
-                 "markers.force_scale", "odometry.max_future", "odometry.max_speed",
-                 "odometry.max_angular_speed") + common.PROCESS_PARAMETERS:
+                 "markers.force_scale", "odometry.max_future") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
     for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):
@@ -138,7 +137,8 @@ class PlannerNode(common.SettingsNode):
                 raise conv.MessageError(reason)
             start = conv.start_from_odometry(msg, settings["quaternion_tolerance"])
             common.check_odometry(start, stamp, self._odometry_stamp,
-                                  self.get_clock().now().nanoseconds, settings)
+                                  self.get_clock().now().nanoseconds,
+                                  settings["odometry.max_future"])
         except conv.MessageError as error:
             self.get_logger().warning(f"odometry refused: {error}")
             self._status("failed", f"odometry refused: {error}; keeping the previous start",

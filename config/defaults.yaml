@@ -28,6 +28,8 @@ schedule:
   nominal_hop_length: 0.8                # m: auto aims at flights this long (bench/goals.py)
   max_hop_length: 2.0                    # m: the longest flight the planner attempts (prechecks)
   max_climb_per_flight: 1.0              # m: the largest rise between footholds one flight attempts
+  max_drop_per_flight: 1.5               # m: ... and the largest drop (the leg can brake 10 m g over
+                                         # ~0.3 m of stroke: about 2.5 m of fall per stance at best)
   turn_utilisation: 0.5                  # auto knots and the guess: flights turn at this share of
                                          # the bound (0.3 rad per interval keeps the rotational
                                          # integrator's error near 0.1 rad over a flip)
@@ -96,6 +98,10 @@ formulation:
   height_map:
     max_cells: 40000                     # spline coefficients after cropping and block reduction
     max_input_cells: 1000000             # larger maps are refused outright (memory and time bound)
+    max_point_step: 64                   # bytes per cloud point (xyz float32 = 12; padded, with rgb and
+                                         # intensity 32): messages beyond max_input_cells points of this
+                                         # size are refused before they are even deserialised (a 999 x 999
+                                         # cloud padded to 512 bytes a point was 511 MB, 2 GB of RSS)
     max_unknown_fraction: 0.5            # share of NaN cells tolerated
     map_margin: 0.3                      # positions stay this far inside a gridded map
     crop_margin: 1.5                     # m: a task's map is cropped to its start/goal box plus this

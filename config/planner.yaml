@@ -8,14 +8,19 @@ planner_node:
                                         # handled between them)
     shutdown_timeout: 1.0               # s: on SIGINT/SIGTERM/SIGHUP the running solve is stopped and
                                         # the process exits about this soon (a build is abandoned)
+    duplicate_check_period: 2.0         # s between checks for another node of this name on the domain
     default_task: obstacle              # shipped task name or task file: terrain used without a
                                         # height map, plus formulation/guess/validation settings
     use_goal_orientation: false         # true: the final orientation equals the goal pose's
     quaternion_tolerance: 0.01          # |norm - 1| allowed in goal / odometry quaternions
     cache_size: 4                       # compiled NLPs kept (one per structure: maps of one window share one)
+    max_preemptions: 3                  # progress guarantee: after this many solves in a row were stopped
+                                        # by newer goals or maps, the running one finishes (0: each finishes)
     height_map:                         # size limits: formulation.height_map in defaults.yaml
       crop_margin: 1.5                  # m: maps are cropped to start/goal box plus this
       crop_quantum: 0.5                 # m: crop windows snap to this grid, so nearby goals share one NLP
+      replan_threshold: 0.02            # m: a new map that moves the terrain under the running goal's
+                                        # window by more than this replans it; less, the solve goes on
     odometry:                           # an Odometry replaces the start unless refused (status, warning):
       max_future: 1.0                   # s: stamped further ahead of this node's clock (also refused:
                                         # older than the odometry in use, and twists beyond the start
@@ -63,9 +68,15 @@ simulator_node:
     frame_id: map
     spin_period: 0.1                    # s, as planner_node's
     shutdown_timeout: 1.0               # s, as planner_node's (a running integration is abandoned)
+    duplicate_check_period: 2.0         # s, as planner_node's
     default_task: obstacle              # robot model, terrain and validation tolerances
     plan_topic: /planner_node/plan
     forces_topic: /planner_node/contact_forces
+    plan_info_topic: /planner_node/plan_info   # which robot (and map, goal) each plan was made for
+    plan_info_wait: 0.5                 # s to wait for a plan's plan_info; without it the robot is not
+                                        # checked (robot_check says so)
+    robot_tolerance: 1.0e-6             # relative: a plan made for robot parameters further from ours is
+                                        # not validated ("cannot validate: ... another robot")
     contact_speed: 1.0e-6               # m/s: the foot is in contact where it does not move
     rest_speed: 1.0e-4                  # m/s and rad/s: a plan ending slower claims to stop and is checked
                                         # at rest (the planner meets v = 0 to its constraint tolerance)

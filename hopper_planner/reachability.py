@@ -17,7 +17,7 @@ import numpy as np
 
 from hopper_planner import quaternion as Q
 from hopper_planner.errors import TaskError
-from hopper_planner.terrain.section import section
+from hopper_planner.terrain.section import landable_points, section
 
 if TYPE_CHECKING:
     from hopper_planner.task import Task
@@ -154,6 +154,30 @@ def _check_positions(task: "Task") -> None:
         depth = body_depth(task, point, np.asarray(quat))
         if depth > 0.0:
             raise TaskError(key, f"the body box there is {depth:.3f} m inside the terrain")
+    _check_goal_foothold(task, cf)
+
+
+def foot_reach_xy(task: "Task") -> float:
+    """Horizontal distance from the CoM the foot can reach with the body upright (m)."""
+    r = task.robot
+    corner = np.abs(r.box_center[:2]) + np.asarray(r.kinematic_box_size[:2]) / 2.0
+    return float(np.linalg.norm(corner))
+
+
+def _check_goal_foothold(task: "Task", goal: np.ndarray) -> None:
+    """Every plan ends in contact: some landable ground (outside gaps, flat enough, not too
+    steep) must lie within the foot's horizontal reach of the goal — a "stand there" goal
+    inside a 3 m pit ran the solver 12.8 s before failing."""
+    reach = foot_reach_xy(task)
+    step = task.formulation.clearance.foot_radius
+    offsets = np.linspace(-reach, reach, _DISK_SAMPLES)
+    dx, dy = np.meshgrid(offsets, offsets)
+    disk = np.hypot(dx, dy) <= reach
+    xy = goal[:2] + np.stack([dx[disk], dy[disk]], axis=1)
+    if not landable_points(task, xy, step).any():
+        raise TaskError("goal.com", f"no landable ground within the foot's reach ({reach:.2f} m) "
+                        f"of ({goal[0]:.3f}, {goal[1]:.3f}): it lies in a gap or on ground too "
+                        "rough or steep to stand on, and every plan ends standing")
 
 
 def _check_climbs(task: "Task") -> None:
@@ -165,6 +189,13 @@ def _check_climbs(task: "Task") -> None:
         raise TaskError("terrain", f"rises {rise:.2f} m between landable ground {a:.2f} m and "
                         f"{b:.2f} m along the way to the goal; one flight climbs at most "
                         f"{limit:.2f} m (schedule.max_climb_per_flight)")
+    drop_limit = task.schedule.max_drop_per_flight
+    drops = way.drops()
+    if drops and drops[0][0] > drop_limit:
+        drop, a, b = drops[0]
+        raise TaskError("terrain", f"drops {drop:.2f} m between landable ground {a:.2f} m and "
+                        f"{b:.2f} m along the way to the goal; one flight drops at most "
+                        f"{drop_limit:.2f} m (schedule.max_drop_per_flight)")
 
 
 def _check_distance(task: "Task", steps: int, key: str) -> None:

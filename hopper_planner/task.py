@@ -110,6 +110,7 @@ class ScheduleOptions:
     nominal_hop_length: float = field(metadata=spec(gt=0.0))
     max_hop_length: float = field(metadata=spec(gt=0.0))
     max_climb_per_flight: float = field(metadata=spec(gt=0.0))
+    max_drop_per_flight: float = field(metadata=spec(gt=0.0))
     turn_utilisation: float = field(metadata=spec(gt=0.0, le=1.0))
     max_iterations_per_try: int = field(metadata=spec(ge=1))
     stall_window: int = field(metadata=spec(ge=0, doc="iterations; 0: never stop a stalled try"))

@@ -1,7 +1,7 @@
 """A burst of 50 goals in one second to a planner_node process (as deployed: its own process,
-its own executor). It must solve only the latest, answer every request with a status, and keep
-serving callbacks throughout: every refused-odometry probe sent every 20 ms while it compiles
-and solves is answered. (How fast they are answered is measured by bench/responsiveness.py,
+its own executor). It must solve the latest (and at most the solves the progress guarantee
+lets finish), answer every request with a status, and keep serving callbacks throughout: every
+refused-odometry probe sent every 20 ms while it compiles and solves is answered. (How fast they are answered is measured by bench/responsiveness.py,
 not asserted here.)"""
 import subprocess
 import sys
@@ -60,8 +60,12 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
                 finals = final_states(client.states())
                 last = max(finals)
                 assert finals[last] == ["succeeded"]
-                assert all(v == ["preempted"] for k, v in finals.items() if k != last)
-                assert client.count("plan") == 1  # only the latest was published
+                # the rest were preempted, except solves the progress guarantee let finish
+                # (max_preemptions runs in a row stopped: the next one completes)
+                assert all(v in (["preempted"], ["succeeded"]) for k, v in finals.items())
+                succeeded = sum(v == ["succeeded"] for v in finals.values())
+                assert succeeded <= 1 + 50 // 4
+                assert client.count("plan") == succeeded  # each success published once
                 end = client.last("plan").points[-1].transforms[0].translation
                 assert end.y == pytest.approx(ys[-1], abs=1e-6)
                 with client.lock:

@@ -98,6 +98,8 @@ def _cli(tmp_path, data):
     ("degrees", "constraints.orientation[0].angle: -180 is beyond 2π: angles are in radians"),
     ("one step over a gap", "schedule.steps: 1 step has no flight, but the way crosses a gap"),
     ("body in the terrain", "initial.com: the body box there is"),
+    ("drop", "terrain: drops 2.00 m between landable ground"),
+    ("pit", "goal.com: no landable ground within the foot's reach (0.42 m) of (0.000, 1.000)"),
 ])
 def test_impossible_requests_are_refused_before_any_solve(tmp_path, case, needle):
     data = flat_goal(2.0)
@@ -114,6 +116,14 @@ def test_impossible_requests_are_refused_before_any_solve(tmp_path, case, needle
         data["terrain"]["features"] = [{"type": "gap", "axis": "y", "start": 0.5, "end": 1.5,
                                         "depth": 3.0}]
         data["schedule"] = {"steps": 1}
+    elif case == "drop":  # 2 m down from y = 1 on (a "gap" too wide to be one: a lower level)
+        data["goal"]["com"] = [0.0, 2.0, -0.9]
+        data["terrain"]["features"] = [{"type": "gap", "axis": "y", "start": 1.0, "end": 9.0,
+                                        "depth": 2.0}]
+    elif case == "pit":  # "stand there" at the bottom of a 3 m pit 1 m wide
+        data["goal"]["com"] = [0.0, 1.0, -1.9]
+        data["terrain"]["features"] = [{"type": "gap", "axis": "y", "start": 0.5, "end": 1.5,
+                                        "depth": 3.0}]
     elif case == "body in the terrain":  # a 1.05 m block beside the start, 0.1 m from the body
         data["terrain"]["features"] = [{"type": "block", "axis": "x", "start": 0.05, "end": 0.5,
                                         "height": 1.05}]

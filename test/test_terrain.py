@@ -434,3 +434,28 @@ def test_each_envelope_level_alone_bounds_its_dilation(terrain, level, seed):
         target = _dilated_sharp(_CellExtreme(terrain, reduce), points, d, n=41, reduce=reduce)
         sign = 1.0 if kind == "envelope" else -1.0
         assert np.all(sign * (spline(points) - target) >= -1e-9), kind
+
+
+def test_terrain_change_is_the_largest_height_change_inside_the_request_window_only():
+    """The map policy's measure: a change outside the cropped window is no change; inside it
+    is the largest |dh|; a cell that became unknown, or another window shape, is infinite."""
+    from hopper_planner.terrain.height_map import HeightGrid, same_grid, terrain_change
+
+    heights = np.zeros((101, 41))  # y from -2 to 2, x from -0.8 to 0.8, 4 cm cells
+    old = HeightGrid(heights, 0.04, (-0.8, -2.0))
+    points = np.array([[0.0, -1.0], [0.0, -0.5]])  # window: y in [-1.5, 0] with 0.5 m margins
+    far = heights.copy()
+    far[95:, :] = 0.5  # y > 1.8: outside the window
+    assert terrain_change(old, HeightGrid(far, 0.04, (-0.8, -2.0)), points, 0.5, 0.5) == 0.0
+    assert not same_grid(old, HeightGrid(far, 0.04, (-0.8, -2.0)))
+    near = heights.copy()
+    near[30, 20] = -0.07  # y = -0.8
+    near[35, 10] = 0.03
+    assert terrain_change(old, HeightGrid(near, 0.04, (-0.8, -2.0)), points, 0.5, 0.5) == \
+        pytest.approx(0.07, abs=1e-12)
+    unknown = heights.copy()
+    unknown[30, 20] = np.nan
+    assert terrain_change(old, HeightGrid(unknown, 0.04, (-0.8, -2.0)), points, 0.5, 0.5) == np.inf
+    shifted = HeightGrid(heights, 0.04, (-0.78, -2.0))  # half a cell: other cell centres
+    assert terrain_change(old, shifted, points, 0.5, 0.5) == np.inf
+    assert same_grid(old, HeightGrid(heights.copy(), 0.04, (-0.8, -2.0)))

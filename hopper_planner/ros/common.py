@@ -35,6 +35,8 @@ DESCRIPTIONS = {
     "quaternion_tolerance": "largest |norm - 1| accepted in goal and odometry quaternions",
     "cache_size": "compiled NLPs (and terrains) kept in memory, one per problem structure; a "
                   "change takes effect at once",
+    "max_preemptions": "progress guarantee: after this many solves in a row were stopped by newer "
+                       "goals or maps, the running one is allowed to finish (0: every one finishes)",
     "robot": "rigid-body model (Table I of the paper)",
     "schedule": "phase schedule: steps = contact phases (or auto), knots_per_phase (or auto), "
                 "dt bounds",
@@ -49,6 +51,10 @@ DESCRIPTIONS = {
                 "refused",
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
+    "plan_info_topic": "topic of the planner's plan info (the robot each plan was made for)",
+    "plan_info_wait": "s to wait for a plan's plan info; without it the robot is not checked",
+    "robot_tolerance": "relative difference of robot parameters above which a plan counts as made "
+                       "for another robot",
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
     "rest_speed": "final CoM speed (m/s) and body rate (rad/s) below which a plan claims to stop "
                   "and is checked at rest",
@@ -56,11 +62,16 @@ DESCRIPTIONS = {
     "budget": "s per verdict: longer re-integrations are stopped (cannot validate: budget "
               "exceeded)",
     "spin_period": "s: the executor spins in slices this long; signals are handled between them",
+    "duplicate_check_period": "s between checks for another node with this node's name",
     "shutdown_timeout": "s: on SIGINT, SIGTERM or SIGHUP the work in progress is stopped and the "
                         "process exits within this",
 }
 TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial", "goal")
 DYNAMIC = ("schedule.steps", "schedule.knots_per_phase")  # an integer or "auto"
+# set at start-up only (ROS refuses runtime changes with a reason): topics are created once,
+# the spin slice is fixed, and a frame changed under accepted maps and odometry would mix frames
+READ_ONLY = ("frame_id", "plan_topic", "forces_topic", "plan_info_topic", "spin_period",
+             "duplicate_check_period")
 
 
 def latched(depth: int = 1) -> QoSProfile:
@@ -114,7 +125,7 @@ def declare_from_config(node: Node, node_name: str) -> None:
         # parameter_values: ROS would refuse `-p robot.mass:=80` (an integer) with a traceback
         node.declare_parameter(name, value, ParameterDescriptor(
             name=name, description=DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, "")),
-            dynamic_typing=name in DYNAMIC or _is_real(value)))
+            dynamic_typing=name in DYNAMIC or _is_real(value), read_only=name in READ_ONLY))
 
 
 def _as_real(name: str, value: Any, default: Any) -> Any:
@@ -185,6 +196,24 @@ class SettingsNode(Node):
         declare_from_config(self, name)
         self._settings = load(parameter_values(self, name))
         self.add_on_set_parameters_callback(validating_callback(self._apply_settings, self, name))
+        self.duplicates = 0  # other nodes seen with this node's full name
+        self.create_timer(float(self.get_parameter("duplicate_check_period").value),
+                          self._check_duplicates)
+
+    def _check_duplicates(self) -> None:
+        """Warn (once per change) when another node on the domain has this node's name and
+        namespace: both would answer every request (the graph lists each participant)."""
+        me = (self.get_name(), self.get_namespace())
+        others = sum(1 for n in self.get_node_names_and_namespaces() if tuple(n) == me) - 1
+        if others > 0 and others != self.duplicates:
+            text = (f"{others} other node(s) named {self.get_fully_qualified_name()} run on this "
+                    "ROS domain: each answers every input; rename one (--ros-args -r __node:=...)")
+            self.get_logger().warning(text)
+            self.on_duplicate(text)
+        self.duplicates = max(others, 0)
+
+    def on_duplicate(self, text: str) -> None:
+        """Say more than the log line where the node has a status topic."""
 
     def _apply_settings(self, values: dict[str, Any]) -> None:
         settings = self._load(values)  # raises before anything changes
@@ -202,9 +231,35 @@ def read_height_map(msg: Any, frame: str, limits: GridOptions) -> HeightGrid:
     reason = check_frame(msg.header.frame_id, frame, "height map")
     if reason:
         raise conv.MessageError(reason)
-    grid = conv.pointcloud_to_grid(msg, limits.max_input_cells)
+    grid = conv.pointcloud_to_grid(msg, limits.max_input_cells, limits.max_point_step)
     check_heights(grid.heights, grid.resolution, grid.origin, limits)
     return grid
+
+
+def subscribe_height_map(node: Node, on_map: Callable[[Any], None],
+                         on_refused: Callable[[str], None], max_bytes: Callable[[], int]) -> Any:
+    """Subscribe to `height_map` (latched) as serialised bytes: a message longer than
+    `max_bytes()` is refused before it is deserialised (a padded 999 x 999 cloud of 511 MB
+    held the callback 4.6 s and 2 GB as a Python message); the rest go to `on_map` as
+    PointCloud2."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import PointCloud2
+
+    def callback(data: bytes) -> None:
+        limit = max_bytes()
+        if len(data) > limit:
+            on_refused(f"height map message is {len(data)} bytes, more than the limit of {limit} "
+                       "(formulation.height_map.max_input_cells x max_point_step)")
+            return
+        try:
+            msg = deserialize_message(data, PointCloud2)
+        except Exception as error:  # a malformed buffer is refused, not a crash
+            on_refused(f"height map cannot be deserialised: {error}")
+            return
+        del data
+        on_map(msg)
+
+    return node.create_subscription(PointCloud2, "height_map", callback, latched(), raw=True)
 
 
 def base_task_data(default_task: str) -> dict[str, Any]:
@@ -317,7 +372,7 @@ class BackgroundSpin:
         return bool(self.executor.shutdown(timeout_sec=timeout))
 
 
-PROCESS_PARAMETERS = ("spin_period", "shutdown_timeout")  # run_node's, both > 0
+PROCESS_PARAMETERS = ("spin_period", "shutdown_timeout", "duplicate_check_period")  # all > 0
 EXIT_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")  # what systemd, docker stop, launch and a terminal send
 
 

@@ -5,8 +5,9 @@ metres, newtons, seconds. See msg_docs/ for the topic-level contract.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -88,10 +89,14 @@ def _field_array(msg: PointCloud2, name: str) -> np.ndarray:
     return raw.view(dtype).reshape(msg.height, msg.width).astype(float)
 
 
-def pointcloud_to_grid(msg: PointCloud2, max_cells: int) -> HeightGrid:
+def pointcloud_to_grid(msg: PointCloud2, max_cells: int,
+                       max_point_step: Optional[int] = None) -> HeightGrid:
     """Read an organised, regular, axis-aligned grid cloud; raise MessageError saying why not."""
     if msg.width == 0 or msg.height == 0 or len(msg.data) == 0:
         raise MessageError("height map is empty")
+    if max_point_step is not None and msg.point_step > max_point_step:
+        raise MessageError(f"height map points are {msg.point_step} bytes each, more than the "
+                           f"limit of {max_point_step} (formulation.height_map.max_point_step)")
     if msg.height == 1 or msg.width == 1:
         raise MessageError(f"height map is not organised ({msg.height} x {msg.width}): send "
                            f"rows x cols of grid cells")
@@ -329,7 +334,8 @@ def plan_markers(plan: Plan, header: Header, body_size: Sequence[float], snapsho
 # -- status -----------------------------------------------------------------------------------
 
 LEVELS = {"solving": DiagnosticStatus.OK, "succeeded": DiagnosticStatus.OK,
-          "accepted": DiagnosticStatus.OK,
+          "accepted": DiagnosticStatus.OK, "ignored": DiagnosticStatus.OK,
+          "warning": DiagnosticStatus.WARN,
           "preempted": DiagnosticStatus.WARN, "failed": DiagnosticStatus.ERROR,
           "rejected": DiagnosticStatus.ERROR, "OK": DiagnosticStatus.OK,
           "ERROR": DiagnosticStatus.ERROR}
@@ -350,3 +356,33 @@ def status_values(msg: DiagnosticArray) -> dict[str, str]:
     if not msg.status:
         return {}
     return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+# -- plan info: which robot a plan was made for ---------------------------------------------------
+ROBOT_PREFIX = "robot."
+
+
+def robot_values(robot: Any) -> dict[str, str]:
+    """A robot model's parameters as KeyValue strings (`robot.mass`: "80.0", vectors joined by
+    spaces), for ~/plan_info."""
+    out = {}
+    for f in dataclasses.fields(robot):
+        value = np.atleast_1d(np.asarray(getattr(robot, f.name), float))
+        out[ROBOT_PREFIX + f.name] = " ".join(repr(float(v)) for v in value)
+    return out
+
+
+def robot_mismatch(values: dict[str, str], robot: Any, rtol: float) -> list[str]:
+    """The robot parameters in plan-info `values` that differ from `robot` by more than `rtol`
+    (relative), as "name plan vs ours" lines; a missing or unreadable one counts as differing."""
+    out = []
+    for key, ours in robot_values(robot).items():
+        mine = np.array([float(v) for v in ours.split()])
+        text = values.get(key)
+        try:
+            theirs = np.array([float(v) for v in (text or "").split()])
+        except ValueError:
+            theirs = np.array([])
+        if theirs.shape != mine.shape or not np.allclose(theirs, mine, rtol=rtol, atol=0.0):
+            out.append(f"{key} {text if text is not None else 'missing'} (plan) vs {ours} (ours)")
+    return out

@@ -6,7 +6,7 @@ thread, latest request first. See msg_docs/planner_node.md for the topics.
 from __future__ import annotations
 
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Optional
 
 import numpy as np
@@ -27,9 +27,11 @@ from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
 from hopper_planner.terrain import Terrain
+from hopper_planner.terrain.height_map import same_grid, terrain_change
 
 NODE = "planner_node"
 STATUS_NAME = "hopper_planner: plan"
+INFO_NAME = "hopper_planner: plan info"
 
 
 @dataclass
@@ -56,6 +58,9 @@ def load_settings(values: dict[str, Any]) -> Settings:
     for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):
         if not values[name] >= 1:
             raise HopperPlannerError(f"{name}: must be >= 1")
+    for name in ("max_preemptions", "height_map.replan_threshold"):
+        if not values[name] >= 0:
+            raise HopperPlannerError(f"{name}: must be >= 0")
     base = common.task_data(common.base_task_data(values["default_task"]), values)
     trial = task_from_dict(base, name="default")
     return Settings(values=values, base=base, default_terrain=trial.terrain, trial=trial)
@@ -71,6 +76,19 @@ class Inputs:
     grid: Optional[conv.HeightGrid]
     grid_stamp: Optional[str]        # header stamp of that map ("sec.nanosec")
     start: Optional[conv.StartState]
+    goal_stamp: str                  # header stamp of the goal pose, echoed in its statuses
+
+    def same_request(self, other: "Inputs") -> bool:
+        """Whether `other` asks for exactly this plan (same goal, start, map and settings)."""
+        return (self.settings is other.settings and self.grid is other.grid
+                and self.start is other.start and np.array_equal(self.goal, other.goal)
+                and np.array_equal(self.goal_orientation, other.goal_orientation))
+
+    def window_points(self) -> np.ndarray:
+        """(2, 2) start and goal xy: the points a request's map window is cropped around."""
+        start = (self.start.com[:2] if self.start is not None
+                 else np.asarray(self.settings.base["initial"]["com"][:2], float))
+        return np.stack([np.asarray(start, float), self.goal[:2]])
 
 
 class PlannerNode(common.SettingsNode):
@@ -82,6 +100,7 @@ class PlannerNode(common.SettingsNode):
         self._grid_stamp: Optional[str] = None
         self._start: Optional[conv.StartState] = None
         self._odometry_stamp: Optional[tuple[int, int]] = None  # of the start in use
+        self._active: Optional[tuple[Request, Inputs]] = None   # the newest request not finished
         latched = common.latched()
         self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
         self._pub_forces = self.create_publisher(JointTrajectory, "~/contact_forces", latched)
@@ -89,10 +108,14 @@ class PlannerNode(common.SettingsNode):
         self._pub_foot = self.create_publisher(Path, "~/foot_path", latched)
         self._pub_markers = self.create_publisher(MarkerArray, "~/markers", latched)
         self._pub_status = self.create_publisher(DiagnosticArray, "~/status", common.latched(100))
-        self.create_subscription(PointCloud2, "height_map", self._on_height_map, latched)
+        self._pub_info = self.create_publisher(DiagnosticArray, "~/plan_info", common.latched(10))
+        common.subscribe_height_map(
+            self, self._on_height_map, self._refuse_height_map,
+            lambda: self._settings.trial.formulation.height_map.max_input_bytes)
         self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10)
         self.create_subscription(Odometry, "odom", self._on_odometry, 10)
-        self._worker = LatestWorker(self._solve, self._superseded)
+        self._worker = LatestWorker(self._solve, self._superseded,
+                                    max_preemptions=self._settings["max_preemptions"])
         self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
                                f"task '{self._settings['default_task']}' (config "
                                f"{resources.config_dir()})")
@@ -103,6 +126,10 @@ class PlannerNode(common.SettingsNode):
         # meanwhile: a resize only drops entries, the running solve keeps its own reference)
         self._planner.resize(self._settings["cache_size"])
         self._terrains.resize(self._settings["cache_size"])
+        self._worker.max_preemptions = self._settings["max_preemptions"]
+
+    def on_duplicate(self, text: str) -> None:
+        self._status("warning", text, input="graph")
 
     # -- inputs -------------------------------------------------------------------------------
     def _status(self, state: str, message: str, **values: Any) -> None:
@@ -110,23 +137,71 @@ class PlannerNode(common.SettingsNode):
         common.publish_unless_shut_down(self, self._pub_status, conv.status_array(
             header, STATUS_NAME, state, message, values))
 
+    def _refuse_height_map(self, reason: str, **values: Any) -> None:
+        self.get_logger().warning(f"height map refused: {reason}")
+        self._status("failed", f"height map refused: {reason}; keeping the previous one",
+                     input="height_map", **values)
+
     def _on_height_map(self, msg: PointCloud2) -> None:
+        """Map policy (msg_docs "Map policy"): an identical map changes nothing; a map that
+        changes the terrain under the newest unfinished goal by more than
+        height_map.replan_threshold replans that goal on it."""
         settings = self._settings
+        stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
         try:
             grid = common.read_height_map(msg, settings["frame_id"],
                                           settings.trial.formulation.height_map)
         except (conv.MessageError, TerrainError) as error:
-            self.get_logger().warning(f"height map refused: {error}")
-            self._status("failed", f"height map refused: {error}; keeping the previous one",
-                         input="height_map")
+            self._refuse_height_map(str(error), map_stamp=stamp)
             return
-        stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
-        with self._lock:
-            self._grid, self._grid_stamp = grid, stamp
         rows, cols = grid.heights.shape
         text = f"height map {rows} x {cols} cells at {grid.resolution:.3g} m"
+        with self._lock:
+            identical = self._grid is not None and same_grid(self._grid, grid)
+            if identical:  # keep the map object: requests on it stay current, nothing rebuilds
+                grid = self._grid
+            self._grid, self._grid_stamp = grid, stamp
+            active = self._active
+        if identical:
+            self._status("accepted", f"{text}, identical to the map in use: nothing replanned",
+                         input="height_map", map_stamp=stamp)
+            return
         self.get_logger().info(text)
         self._status("accepted", text, input="height_map", map_stamp=stamp)
+        if active is None:
+            return
+        request, inputs = active
+        change = self._terrain_change(inputs, grid)
+        if change <= settings["height_map.replan_threshold"]:
+            self._status("accepted", f"the terrain under request {request.id} changed by "
+                         f"{change:.3g} m at most (height_map.replan_threshold "
+                         f"{settings['height_map.replan_threshold']} m): it goes on",
+                         input="height_map", map_stamp=stamp, request=request.id,
+                         goal_stamp=inputs.goal_stamp)
+            return
+        what = "by up to {:.3g} m".format(change) if np.isfinite(change) else "(new window)"
+        self.get_logger().info(f"height map {stamp} changed the terrain under request "
+                               f"{request.id} {what}: replanning")
+        self._submit(replace(inputs, grid=grid, grid_stamp=stamp),
+                     why=f"the height map changed under it (map {stamp}, {what})")
+
+    def _terrain_change(self, inputs: Inputs, grid: conv.HeightGrid) -> float:
+        """The largest terrain change (m) between the request's map and `grid` in the window
+        the request plans on (inf if it planned without a map or the window differs)."""
+        if inputs.grid is None:
+            return float("inf")
+        if inputs.grid is grid:
+            return 0.0
+        s = inputs.settings
+        return terrain_change(inputs.grid, grid, inputs.window_points(),
+                              s["height_map.crop_margin"], s["height_map.crop_quantum"])
+
+    def _submit(self, inputs: Inputs, why: str) -> Request:
+        """Queue a request (latest wins); it becomes the newest unfinished one."""
+        with self._lock:
+            request = self._worker.submit(inputs, why=why)
+            self._active = (request, inputs)
+        return request
 
     def _on_odometry(self, msg: Odometry) -> None:
         settings = self._settings
@@ -149,22 +224,35 @@ class PlannerNode(common.SettingsNode):
 
     def _on_goal(self, msg: PoseStamped) -> None:
         settings = self._settings
+        goal_stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
         try:
             reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "goal")
             if reason:
                 raise conv.MessageError(reason)
             goal, orientation = conv.goal_from_pose(msg, settings["quaternion_tolerance"])
         except conv.MessageError as error:
-            self._status("failed", f"goal refused: {error}", input="goal_pose")
+            self.get_logger().warning(f"goal refused: {error}")
+            self._status("failed", f"goal refused: {error}", input="goal_pose",
+                         goal_stamp=goal_stamp)
             return
         with self._lock:
-            inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start)
-        self._worker.submit(inputs)
+            inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start,
+                            goal_stamp)
+            active = self._active
+        if active is not None and not active[0].stop.is_set() and active[1].same_request(inputs):
+            # goal policy: the same goal again does not restart the solve that answers it
+            self._status("ignored", f"identical to request {active[0].id}, which is still "
+                         "running or waiting: its outcome answers this goal too",
+                         input="goal_pose", goal_stamp=goal_stamp, same_as=active[0].id)
+            return
+        goal_text = ", ".join(f"{v:.3f}" for v in goal)
+        request = self._submit(inputs, why="a newer goal")
+        self.get_logger().info(f"goal ({goal_text}) received: request {request.id}")
 
     # -- planning (worker thread) ---------------------------------------------------------------
     def _superseded(self, request: Request) -> None:
-        self._status("preempted", "superseded by a newer goal before it started",
-                     request=request.id)
+        self._status("preempted", "superseded by a newer request before it started",
+                     request=request.id, goal_stamp=request.payload.goal_stamp)
 
     def build_task(self, inputs: Inputs) -> Task:
         """The core task of one request: default task + parameters + inputs."""
@@ -175,12 +263,12 @@ class PlannerNode(common.SettingsNode):
                                "velocity": inputs.start.velocity.tolist(),
                                "orientation": inputs.start.orientation.tolist(),
                                "angular_velocity": inputs.start.angular_velocity.tolist()}
-        start_xy = np.asarray(data["initial"]["com"][:2], float)
+        points = inputs.window_points()
         terrain = s.default_terrain
         if inputs.grid is not None:
-            common.require_on_map(inputs.grid, {"initial.com": start_xy, "goal.com": inputs.goal[:2]},
+            common.require_on_map(inputs.grid, {"initial.com": points[0], "goal.com": points[1]},
                                   s.trial.formulation.height_map.map_margin)
-            window = common.crop_grid(inputs.grid, np.stack([start_xy, inputs.goal[:2]]),
+            window = common.crop_grid(inputs.grid, points,
                                       s["height_map.crop_margin"], s["height_map.crop_quantum"])
             terrain = self._terrains.get(window, s.trial.formulation.height_map,
                                          s.trial.formulation.gap_detection)
@@ -193,26 +281,38 @@ class PlannerNode(common.SettingsNode):
         return task_from_dict(data, name="goal", terrain=terrain)
 
     def _solve(self, request: Request) -> None:
+        try:
+            self._solve_request(request)
+        finally:
+            with self._lock:
+                if self._active is not None and self._active[0] is request:
+                    self._active = None
+
+    def _solve_request(self, request: Request) -> None:
         inputs: Inputs = request.payload
+        about = {"request": request.id, "goal_stamp": inputs.goal_stamp, **self._map_used(inputs)}
+        if request.protected:
+            about["protected"] = (f"true: {self._worker.max_preemptions} requests in a row were "
+                                  "preempted, this one finishes (max_preemptions)")
         goal = ", ".join(f"{v:.3f}" for v in inputs.goal)
         try:
             task = self.build_task(inputs)
             goal = ", ".join(f"{v:.3f}" for v in task.goal.com)
-            self._status("solving", f"planning to ({goal})", request=request.id,
-                         **self._map_used(inputs))
+            self._status("solving", f"planning to ({goal})", **about)
             plan = self._planner.plan(task, stop=request.stop)
         except HopperPlannerError as error:
             if request.stop.is_set():  # preempted before anything was solved
-                self._status("preempted", f"stopped for a newer goal ({error})", request=request.id)
+                self._status("preempted", f"stopped for {request.stopped_by} ({error})", **about)
             else:
-                self._status("failed", str(error), request=request.id)
+                self.get_logger().warning(f"request {request.id} failed: {error}")
+                self._status("failed", str(error), **about)
             return
         except Exception as error:  # never let the worker die; say what happened
             self.get_logger().error(traceback.format_exc())
-            self._status("failed", f"internal error: {error!r}", request=request.id)
+            self._status("failed", f"internal error: {error!r}", **about)
             return
         stats = plan.solver
-        values = {"request": request.id, **self._map_used(inputs), "ipopt_status": stats.status,
+        values = {**about, "ipopt_status": stats.status,
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "max_violation": f"{stats.max_violation:.3g}"}
@@ -224,18 +324,40 @@ class PlannerNode(common.SettingsNode):
                           schedule="automatic" if report.automatic else "as given",
                           schedule_tries="; ".join(a.line() for a in report.attempts))
         if request.stop.is_set() and not stats.success:
-            self._status("preempted", "stopped for a newer goal", **values)
+            self._status("preempted", f"stopped for {request.stopped_by}", **values)
             return
         if request.stop.is_set():
-            self._status("preempted", "finished, but a newer goal arrived; not published", **values)
+            self._status("preempted", f"finished, but stopped for {request.stopped_by}; not "
+                         "published", **values)
             return
         if not stats.success:
+            self.get_logger().warning(f"request {request.id} failed: {stats.message}")
             self._status("failed", stats.message, **values)
             return
+        note = self._map_note(inputs, values)
         stamp = self.publish_plan(task, plan, inputs)
         values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
         values["duration_s"] = f"{plan.t[-1]:.4f}"
-        self._status("succeeded", f"plan to ({goal}) over {plan.t[-1]:.3f} s", **values)
+        text = f"plan to ({goal}) over {plan.t[-1]:.3f} s{note}"
+        self.get_logger().info(f"request {request.id} solved in {stats.solve_time_s:.3f} s "
+                               f"(build {stats.build_time_s:.3f} s, {stats.iterations} "
+                               f"iterations): {text}")
+        self._status("succeeded", text, **values)
+
+    def _map_note(self, inputs: Inputs, values: dict[str, Any]) -> str:
+        """Label a plan whose map was replaced while it was solved (values gain map_current
+        and terrain_change_m); the text to append to its status message."""
+        with self._lock:
+            grid, stamp = self._grid, self._grid_stamp
+        if grid is inputs.grid or grid is None:
+            return ""
+        change = self._terrain_change(inputs, grid)
+        values.update(map_current=stamp, terrain_change_m=f"{change:.4g}")
+        if change <= inputs.settings["height_map.replan_threshold"]:
+            return f" (map {stamp} arrived meanwhile; the terrain under it is unchanged)"
+        return (f", solved on map {inputs.grid_stamp}: the terrain under it changed by "
+                f"{change:.3g} m on map {stamp} (published under the progress guarantee; "
+                "the replan on the new map follows)")
 
     @staticmethod
     def _map_used(inputs: Inputs) -> dict[str, str]:
@@ -246,6 +368,10 @@ class PlannerNode(common.SettingsNode):
         """Publish every output with one stamp and frame; returns the stamp."""
         s = inputs.settings
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=s["frame_id"])
+        # first what the plan was made for (robot, map, goal): the simulator checks its robot
+        self._pub_info.publish(conv.status_array(header, INFO_NAME, "succeeded", "plan made for", {
+            "goal_stamp": inputs.goal_stamp, **self._map_used(inputs),
+            **conv.robot_values(task.robot)}))
         self._pub_plan.publish(conv.plan_to_trajectory(plan, header))
         self._pub_forces.publish(conv.forces_to_trajectory(plan, header))
         self._pub_com.publish(conv.path_message(plan.com, plan.quat_wxyz, plan.t, header))

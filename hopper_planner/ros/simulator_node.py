@@ -4,6 +4,7 @@ robot parameters; the start state is the plan's first point. See msg_docs/simula
 """
 from __future__ import annotations
 
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -12,7 +13,6 @@ from typing import Any, Optional
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
-from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
@@ -26,6 +26,7 @@ from hopper_planner.validation import Verdict, validate
 
 NODE = "simulator_node"
 VERDICT_NAME = "hopper_planner: simulated plan"
+INFOS_KEPT = 16  # plan_info messages remembered (by plan stamp) for plans still to arrive
 
 
 @dataclass
@@ -41,7 +42,8 @@ class Settings:
 def load_settings(values: dict[str, Any]) -> Settings:
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
-    for name in ("contact_speed", "rest_speed", "crop_margin", "budget") + common.PROCESS_PARAMETERS:
+    for name in ("contact_speed", "rest_speed", "crop_margin", "budget", "plan_info_wait",
+                 "robot_tolerance") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
     base = common.task_data(common.base_task_data(values["default_task"]), values)
@@ -53,6 +55,8 @@ class SimulatorNode(common.SettingsNode):
         super().__init__(NODE, load_settings, **kwargs)
         self._plans: dict[tuple[int, int], MultiDOFJointTrajectory] = {}
         self._forces: dict[tuple[int, int], JointTrajectory] = {}
+        self._infos: dict[tuple[int, int], dict[str, str]] = {}  # plan stamp -> plan_info values
+        self._info_arrived = threading.Condition()
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_version = 0
         self._terrains = common.TerrainCache(2)
@@ -63,10 +67,18 @@ class SimulatorNode(common.SettingsNode):
                                  self._on_plan, latched)
         self.create_subscription(JointTrajectory, self._settings["forces_topic"],
                                  self._on_forces, latched)
-        self.create_subscription(PointCloud2, "height_map", self._on_height_map, latched)
+        self.create_subscription(DiagnosticArray, self._settings["plan_info_topic"],
+                                 self._on_info, common.latched(10))
+        common.subscribe_height_map(
+            self, self._on_height_map,
+            lambda reason: self.get_logger().warning(f"height map refused: {reason}"),
+            lambda: self._settings.trial.formulation.height_map.max_input_bytes)
+        self.get_logger().info(f"validating plans from {self._settings['plan_topic']} with robot "
+                               f"mass {self._settings.trial.robot.mass} kg, frame "
+                               f"'{self._settings['frame_id']}'")
         self._worker = LatestWorker(self._validate, lambda request: None, name="simulator-worker")
 
-    def _on_height_map(self, msg: PointCloud2) -> None:
+    def _on_height_map(self, msg: Any) -> None:
         settings = self._settings
         try:
             grid = common.read_height_map(msg, settings["frame_id"],
@@ -76,6 +88,25 @@ class SimulatorNode(common.SettingsNode):
             return
         with self._lock:
             self._grid, self._grid_version = grid, self._grid_version + 1
+
+    def _on_info(self, msg: DiagnosticArray) -> None:
+        with self._info_arrived:
+            self._infos[conv.stamp_key(msg.header.stamp)] = conv.status_values(msg)
+            while len(self._infos) > INFOS_KEPT:
+                self._infos.pop(next(iter(self._infos)))
+            self._info_arrived.notify_all()
+
+    def _plan_info(self, key: tuple[int, int], wait: float,
+                   stop: threading.Event) -> Optional[dict[str, str]]:
+        """The plan_info of the plan stamped `key`, waiting up to `wait` s for it."""
+        end = time.monotonic() + wait
+        with self._info_arrived:
+            while key not in self._infos and not stop.is_set():
+                left = end - time.monotonic()
+                if left <= 0.0:
+                    return None
+                self._info_arrived.wait(min(left, 0.05))
+            return self._infos.get(key)
 
     def _on_plan(self, msg: MultiDOFJointTrajectory) -> None:
         self._pair(conv.stamp_key(msg.header.stamp), plan=msg)
@@ -99,6 +130,20 @@ class SimulatorNode(common.SettingsNode):
     def _validate(self, request: Request) -> None:
         trajectory, forces, grid, version, settings = request.payload
         header = Header(stamp=trajectory.header.stamp, frame_id=settings["frame_id"])
+        info = self._plan_info(conv.stamp_key(header.stamp), settings["plan_info_wait"],
+                               request.stop)
+        if info is None:
+            robot_check = (f"not checked: no plan_info for this plan within "
+                           f"{settings['plan_info_wait']} s")
+        else:
+            mismatch = conv.robot_mismatch(info, settings.trial.robot, settings["robot_tolerance"])
+            if mismatch:
+                text = "; ".join(mismatch)
+                self.get_logger().warning(f"plan made for another robot: {text}")
+                self._publish_verdict(header, "ERROR", "cannot validate: the plan was made for "
+                                      f"another robot: {text}", {"robot_check": "FAILED: " + text})
+                return
+            robot_check = "ok: the plan was made for this robot"
         try:
             plan = conv.plan_from_messages(trajectory, forces, settings["contact_speed"])
             task = self._task_for(plan, grid, version, settings)
@@ -122,8 +167,10 @@ class SimulatorNode(common.SettingsNode):
             return
         sim = verdict.simulated
         self._pub_path.publish(conv.path_message(sim.com, sim.quat_wxyz, sim.t, header))
-        self._publish_verdict(header, "OK" if verdict.feasible else "ERROR",
-                              verdict.summary().splitlines()[0], verdict_values(verdict))
+        summary = verdict.summary().splitlines()[0]
+        self.get_logger().info(f"plan {header.stamp.sec}.{header.stamp.nanosec:09d}: {summary}")
+        self._publish_verdict(header, "OK" if verdict.feasible else "ERROR", summary,
+                              {**verdict_values(verdict), "robot_check": robot_check})
 
     def _task_for(self, plan, grid, version, settings: Settings) -> Task:
         data = dict(settings.base)

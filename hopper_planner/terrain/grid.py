@@ -38,6 +38,9 @@ from hopper_planner.terrain.bspline import TensorSpline
 from hopper_planner.terrain.grid_envelope import (SplineLattice, envelope_levels, spline_lattice,
                                                   surface_coefficients)
 
+MESSAGE_OVERHEAD = 65536  # bytes of a PointCloud2 beyond its points (header, fields), generous
+
+
 @dataclass(frozen=True)
 class GridOptions:
     """Limits and envelope resolution of gridded maps (``formulation.height_map``)."""
@@ -45,6 +48,13 @@ class GridOptions:
     max_cells: int = field(metadata=spec(gt=0))
     max_unknown_fraction: float = field(metadata=spec(ge=0.0, le=1.0))
     max_input_cells: int = field(metadata=spec(gt=0))
+    max_point_step: int = field(metadata=spec(gt=0))
+
+    @property
+    def max_input_bytes(self) -> int:
+        """The largest height-map message accepted: max_input_cells points of max_point_step
+        bytes, plus room for the header and field descriptions."""
+        return self.max_input_cells * self.max_point_step + MESSAGE_OVERHEAD
     max_dilation: float = field(metadata=spec(gt=0.0))
     dilation_levels: int = field(metadata=spec(ge=2))
     dilation_step: float = field(metadata=spec(gt=0.0))

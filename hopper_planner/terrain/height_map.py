@@ -49,6 +49,31 @@ def crop_grid(grid: HeightGrid, points_xy: np.ndarray, margin: float, quantum: f
                       origin=(grid.origin[0] + c0 * res, grid.origin[1] + r0 * res))
 
 
+def same_grid(a: HeightGrid, b: HeightGrid) -> bool:
+    """Whether two maps are the same terrain: shape, resolution, origin and every height
+    (unknown cells unknown in both)."""
+    return (a.heights.shape == b.heights.shape and a.resolution == b.resolution
+            and tuple(a.origin) == tuple(b.origin)
+            and bool(np.array_equal(a.heights, b.heights, equal_nan=True)))
+
+
+def terrain_change(old: HeightGrid, new: HeightGrid, points_xy: np.ndarray, margin: float,
+                   quantum: float) -> float:
+    """The largest height change (m) between two maps over the window a request with these
+    points (M, 2) crops: inf when the windows differ in shape, resolution or origin, or a
+    cell is known in one map and unknown in the other."""
+    a = crop_grid(old, points_xy, margin, quantum)
+    b = crop_grid(new, points_xy, margin, quantum)
+    if (a.heights.shape != b.heights.shape or a.resolution != b.resolution
+            or not np.allclose(a.origin, b.origin, rtol=0.0, atol=1e-9)):
+        return float("inf")
+    unknown_a, unknown_b = np.isnan(a.heights), np.isnan(b.heights)
+    if np.any(unknown_a != unknown_b):
+        return float("inf")
+    known = ~unknown_a
+    return float(np.max(np.abs(a.heights[known] - b.heights[known]), initial=0.0))
+
+
 def require_on_map(grid: HeightGrid, points: dict[str, np.ndarray], margin: float) -> None:
     """Raise TaskError naming the point that lies off the map (or within margin of its edge)."""
     x0, x1, y0, y1 = grid.extent()

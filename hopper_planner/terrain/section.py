@@ -56,6 +56,17 @@ class Section:
             out.append((low_b - top_a, float(self.s[a1 - 1]), float(self.s[b0])))
         return sorted(out, reverse=True)
 
+    def drops(self) -> list[tuple[float, float, float]]:
+        """(drop, s_from, s_to) between consecutive landable stretches, largest first: the
+        least a flight from one to the next must fall (lowest of the first minus highest of
+        the second)."""
+        runs = _runs(self.landable)
+        out = []
+        for (a0, a1), (b0, b1) in zip(runs, runs[1:]):
+            drop = float(np.min(self.height[a0:a1])) - float(np.max(self.height[b0:b1]))
+            out.append((drop, float(self.s[a1 - 1]), float(self.s[b0])))
+        return sorted(out, reverse=True)
+
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """[start, end) index ranges of consecutive True values."""
@@ -77,9 +88,16 @@ def section(task: "Task", resolution: float, dilation: Optional[float] = None) -
     count = min(MAX_SAMPLES, max(2, int(np.ceil(length / resolution)) + 1))
     s = np.linspace(0.0, length, count)
     xy = start + s[:, None] * direction
+    return Section(start=start, direction=direction, s=s, height=task.terrain.height(xy),
+                   landable=landable_points(task, xy, resolution, dilation))
+
+
+def landable_points(task: "Task", xy: np.ndarray, resolution: float,
+                    dilation: Optional[float] = None) -> np.ndarray:
+    """Whether the foot may land at each point (M, 2): the module's landing condition, slopes
+    by differences `resolution` apart, gaps those on the task's way from start to goal. (M,)"""
     terrain = task.terrain
     clearance = task.formulation.clearance
-    height = terrain.height(xy)
     d = clearance.foot_radius if dilation is None else dilation
     surface = terrain.numeric("surface", xy)
     slope = _slope(terrain, xy, resolution)
@@ -87,13 +105,17 @@ def section(task: "Task", resolution: float, dilation: Optional[float] = None) -
     flat = ((terrain.numeric("envelope", xy, d) - surface - slope * d <= allowed)
             & (surface - slope * d - terrain.numeric("floor", xy, d) <= allowed)
             & (slope <= task.robot.friction_coefficient * clearance.foothold_slope_share))
-    outside_gaps = np.ones(s.size, bool)
+    outside_gaps = np.ones(len(xy), bool)
+    start = np.asarray(task.initial.com[:2], float)
+    goal = np.asarray(task.goal.com[:2], float)
     for band in terrain.gaps_along(start, goal):
         c = band.coordinate(xy)
         margin = clearance.gap_edge_margin
-        outside_gaps &= (c <= band.start - margin) | (c >= band.end + margin)
-    return Section(start=start, direction=direction, s=s, height=height,
-                   landable=flat & outside_gaps)
+        inside = (c > band.start - margin) & (c < band.end + margin)
+        for axis, (low, high) in band.limits:  # a band of finite extent covers only its range
+            inside &= (xy[:, axis] >= low) & (xy[:, axis] <= high)
+        outside_gaps &= ~inside
+    return flat & outside_gaps
 
 
 def _slope(terrain, xy: np.ndarray, step: float) -> np.ndarray:

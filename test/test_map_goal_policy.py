@@ -153,7 +153,7 @@ def test_a_small_change_lets_the_running_goal_go_on_and_an_identical_map_costs_n
     assert float(done["build_time_s"]) == 0.0 and done["map_stamp"] == again
 
 
-def test_the_same_goal_again_does_not_restart_the_running_solve(system):
+def test_the_same_goal_again_does_not_restart_the_running_solve_nor_redo_its_plan(system):
     planner, _, client, _ = system
     f_stamp = _send_map(client, flat_grid(x=(-1.1, 1.1)))  # a new window: compiles first
     assert wait_for(lambda: _accepted(client, f_stamp), 10.0)
@@ -167,6 +167,13 @@ def test_the_same_goal_again_does_not_restart_the_running_solve(system):
     assert [s["state"] for s in ignored] == ["ignored"], ignored
     assert ignored[0]["same_as"] == str(request) and "request" not in ignored[0]
     assert not [s for s in client.states() if s.get("request") == str(request + 1)]  # no new request
+    # once its plan is published, the same goal again is answered by that plan
+    plan_stamp = _final(client, request)["plan_stamp"]
+    later = _send_goal(client, 0.0, 1.0)
+    assert wait_for(lambda: _about(client, later), 10.0)
+    time.sleep(0.3)
+    assert [(s["state"], s.get("plan_stamp")) for s in _about(client, later)] == \
+        [("ignored", plan_stamp)]
 
 
 def test_a_stand_there_goal_inside_a_3_m_pit_is_refused_before_any_solve(system):

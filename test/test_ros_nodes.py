@@ -145,22 +145,29 @@ def test_invalid_parameter_is_refused_with_a_reason(system):
 
 
 def test_an_identical_map_costs_nothing_and_the_status_names_the_map_used(system):
+    """The same map republished: the map in use is kept; the same goal again is answered by
+    the plan already published; a nudged goal is solved on the compiled problem (build 0)
+    and its status names the map stamp it planned on."""
     planner, _, client = system
     grid = scenario_grid("obstacle", 0.02, (-0.66, 0.66), (-2.2, 1.7))  # a window of its own
     finals = []
-    for _ in range(2):
-        stamp = planner._grid_stamp
+    for x in (0.0, 0.0, 0.02):
+        stamp, kept = planner._grid_stamp, planner._grid
         client.send_map(grid)
         assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
+        if finals:
+            assert planner._grid is kept  # identical: nothing replaced
         start = len(client.states())
-        client.send_goal(0.0, 0.9, 0.0)
-        assert wait_for(_finished(client, start), TIMEOUT), client.states()
+        client.send_goal(x, 0.9, 0.0)
+        assert wait_for(lambda: any(s.get("state") in ("succeeded", "failed", "ignored")
+                                    for s in client.states()[start:]), TIMEOUT), client.states()
         finals.append(client.states()[-1])
-        assert finals[-1]["state"] == "succeeded", finals[-1]
-        assert finals[-1]["map_stamp"] == planner._grid_stamp   # the map this plan used
-    assert float(finals[0]["build_time_s"]) > 0.0
-    assert float(finals[1]["build_time_s"]) == 0.0                 # republished: nothing rebuilt
-    assert finals[0]["map_stamp"] != finals[1]["map_stamp"]
+    first, again, nudged = finals
+    assert first["state"] == "succeeded" and float(first["build_time_s"]) > 0.0, first
+    assert again["state"] == "ignored" and again["plan_stamp"] == first["plan_stamp"], again
+    assert nudged["state"] == "succeeded", nudged
+    assert float(nudged["build_time_s"]) == 0.0                  # republished: nothing rebuilt
+    assert nudged["map_stamp"] == planner._grid_stamp != first["map_stamp"]
 
 
 def test_gap_in_a_height_map_is_found_and_leapt(system):
@@ -232,7 +239,8 @@ def test_markers_forces_and_status_levels_keep_msg_docs_promises(system):
         assert list(forces.points[k].effort) == [0.0, 0.0, 0.0]
         assert list(forces.points[k + 1].effort) == [0.0, 0.0, 0.0]
     expected = {"solving": DiagnosticStatus.OK, "succeeded": DiagnosticStatus.OK,
-                "accepted": DiagnosticStatus.OK,
+                "accepted": DiagnosticStatus.OK, "ignored": DiagnosticStatus.OK,
+                "warning": DiagnosticStatus.WARN,
                 "preempted": DiagnosticStatus.WARN, "failed": DiagnosticStatus.ERROR}
     seen = _levels(client)
     assert {s for s, _ in seen} >= {"solving", "succeeded", "preempted"}

@@ -101,6 +101,7 @@ class PlannerNode(common.SettingsNode):
         self._start: Optional[conv.StartState] = None
         self._odometry_stamp: Optional[tuple[int, int]] = None  # of the start in use
         self._active: Optional[tuple[Request, Inputs]] = None   # the newest request not finished
+        self._published: Optional[tuple[Request, Inputs, str]] = None  # last plan: its plan stamp
         latched = common.latched()
         self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
         self._pub_forces = self.create_publisher(JointTrajectory, "~/contact_forces", latched)
@@ -239,11 +240,19 @@ class PlannerNode(common.SettingsNode):
             inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start,
                             goal_stamp)
             active = self._active
+            published = self._published
         if active is not None and not active[0].stop.is_set() and active[1].same_request(inputs):
             # goal policy: the same goal again does not restart the solve that answers it
             self._status("ignored", f"identical to request {active[0].id}, which is still "
                          "running or waiting: its outcome answers this goal too",
                          input="goal_pose", goal_stamp=goal_stamp, same_as=active[0].id)
+            return
+        if active is None and published is not None and published[1].same_request(inputs):
+            # ... nor re-solve the plan already published for it (nothing it depends on moved)
+            self._status("ignored", f"identical to request {published[0].id}, whose plan "
+                         f"(plan_stamp {published[2]}) is the latest and answers this goal too",
+                         input="goal_pose", goal_stamp=goal_stamp, same_as=published[0].id,
+                         plan_stamp=published[2])
             return
         goal_text = ", ".join(f"{v:.3f}" for v in goal)
         request = self._submit(inputs, why="a newer goal")
@@ -302,7 +311,7 @@ class PlannerNode(common.SettingsNode):
             plan = self._planner.plan(task, stop=request.stop)
         except HopperPlannerError as error:
             if request.stop.is_set():  # preempted before anything was solved
-                self._status("preempted", f"stopped for {request.stopped_by} ({error})", **about)
+                self._status("preempted", f"stopped for {request.stopped_by}", **about)
             else:
                 self.get_logger().warning(f"request {request.id} failed: {error}")
                 self._status("failed", str(error), **about)
@@ -337,6 +346,8 @@ class PlannerNode(common.SettingsNode):
         note = self._map_note(inputs, values)
         stamp = self.publish_plan(task, plan, inputs)
         values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
+        with self._lock:
+            self._published = (request, inputs, values["plan_stamp"])
         values["duration_s"] = f"{plan.t[-1]:.4f}"
         text = f"plan to ({goal}) over {plan.t[-1]:.3f} s{note}"
         self.get_logger().info(f"request {request.id} solved in {stats.solve_time_s:.3f} s "

@@ -25,6 +25,10 @@ planner_node:
       max_future: 1.0                   # s: stamped further ahead of this node's clock (also refused:
                                         # older than the odometry in use, and twists beyond the start
                                         # limits of config/limits.yaml)
+      frame_id: odom                    # odometry may also come in this frame ("" = only frame_id) ...
+      transform: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # ... whose pose in frame_id is this static
+                                        # transform: x, y, z, qw, qx, qy, qz (there is no TF lookup)
+      child_frame_id: base_link         # the body frame the twist must be in ("" = not checked)
     markers:
       snapshots: 10                     # body boxes drawn along the plan
       force_scale: 0.0002               # m per N for force arrows

@@ -100,8 +100,34 @@ def _fail(prog: str, message: str, code: int) -> int:
     return code
 
 
+def prepare_output(path: Path, is_dir: bool, option: str) -> None:
+    """Create the folder `path` (or a file's parent) and check it is writable, before any
+    solve: a missing or unwritable place is an input error (exit 2), not a traceback after
+    seconds of work."""
+    import os
+    folder = path if is_dir else path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise HopperPlannerError(f"{option} {path}: cannot create {folder}: "
+                                 f"{error.strerror or error}") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise HopperPlannerError(f"{option} {path}: {folder} is not writable")
+    if not is_dir and path.is_dir():
+        raise HopperPlannerError(f"{option} {path}: is a folder, expected a file name")
+
+
+EPILOG = """exit status: 0 plan found (and, with --validate, judged feasible); 1 no feasible plan
+or the re-integration found it infeasible; 2 bad input (the message names the key).
+task files: docs/task_files.md; shipped tasks: config/tasks/."""
+
+
 def plan_main(argv: Optional[Sequence[str]] = None) -> int:
-    parser = argparse.ArgumentParser(prog="hopper-plan", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="hopper-plan", epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Plan a maneuver for the one-leg hopper (one NLP: body and foot motion,\n"
+                    "contact forces and locations, phase timing), print its summary, and\n"
+                    "optionally save, re-integrate and plot it.")
     parser.add_argument("task", help="shipped task name (%s) or a task file" %
                         ", ".join(resources.task_names()))
     parser.add_argument("--out", type=Path, help="write the plan as JSON here")
@@ -114,6 +140,10 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
                         help="cell size of --export-height-map (m, default 0.05)")
     args = parser.parse_args(argv)
     try:
+        for path, is_dir, option in ((args.out, False, "--out"), (args.plot, True, "--plot"),
+                                     (args.export_height_map, False, "--export-height-map")):
+            if path is not None:
+                prepare_output(path, is_dir, option)
         task = load_task(args.task)
         if args.export_height_map:
             print(export_height_map(task, args.export_height_map, args.resolution))

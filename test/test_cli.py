@@ -108,3 +108,31 @@ def test_hopper_demo_runs_the_main_job(tmp_path):
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert "succeeded" in result.stdout and "FEASIBLE" in result.stdout
     assert len(list((tmp_path / "out" / "demo").glob("*.png"))) == 4
+
+
+@pytest.mark.parametrize("command", ["hopper-plan", "hopper-demo", "planner_node",
+                                     "simulator_node"])
+def test_help_prints_usage_and_exits_without_running(command):
+    """--help must not start a node or a demo (it did: planner_node --help just ran)."""
+    result = _run(command, "--help", env=node_env(69), timeout=60)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.startswith("usage: " + command), result.stdout
+    assert "[INFO]" not in result.stdout + result.stderr  # no node was created
+    if command.endswith("_node"):
+        assert "robot.mass = 80.0" in result.stdout and "frame_id = 'map' (read-only)" in \
+            result.stdout
+    if command == "hopper-plan":
+        assert "exit status: 0 plan found" in result.stdout
+
+
+def test_an_output_that_cannot_be_written_is_refused_before_the_solve(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    for option, target in (("--out", blocker / "plan.json"), ("--plot", blocker / "figs")):
+        result = _run("hopper-plan", "obstacle", option, target)
+        assert result.returncode == 2, result.stdout + result.stderr
+        assert f"error: {option} {target}: cannot create" in result.stderr
+        assert "Traceback" not in result.stderr and "solver" not in result.stdout
+    nested = tmp_path / "new" / "deeper" / "plan.json"  # a missing folder is created
+    assert _run("hopper-plan", "obstacle", "--out", nested).returncode == 0
+    assert load_plan(nested).n_knots == 51

@@ -263,6 +263,49 @@ def test_heavy_height_maps_are_refused_by_size(system):
     assert "bytes, more than the limit of 10000" in refused[0]
 
 
+def test_odometry_in_odom_goes_through_the_static_transform_and_its_child_frame_is_checked(system):
+    """odometry.transform = the pose of odom in map: 90 deg about z, then (1, 2, 0). Odometry in
+    odom at (0.5, 0, 1.1), upright, moving 1 m/s along its body x: in map the start is at
+    (1, 2.5, 1.1), moving along +y, yawed 90 deg; another child frame or frame is refused."""
+    from nav_msgs.msg import Odometry
+    from rclpy.parameter import Parameter
+
+    planner, _, client, _ = system
+    c = float(np.cos(np.pi / 4))
+    assert planner.set_parameters([Parameter("odometry.transform",
+                                             value=[1.0, 2.0, 0.0, c, 0.0, 0.0, c])])[0].successful
+    try:
+        def odometry(frame="odom", child="base_link"):
+            msg = Odometry(header=client.header(frame), child_frame_id=child)
+            msg.pose.pose.position.x, msg.pose.pose.position.z = 0.5, 1.1
+            msg.pose.pose.orientation.w = 1.0
+            msg.twist.twist.linear.x = 1.0
+            return msg
+
+        client.odom_pub.publish(odometry())
+        assert wait_for(lambda: planner._start is not None
+                        and abs(planner._start.com[1] - 2.5) < 1e-9, 10.0)
+        start = planner._start
+        assert np.allclose(start.com, [1.0, 2.5, 1.1], atol=1e-9)
+        assert np.allclose(start.velocity, [0.0, 1.0, 0.0], atol=1e-9)
+        assert np.allclose(start.orientation, [c, 0.0, 0.0, c], atol=1e-9)
+        for bad, needle in ((odometry(child="odom"), "child_frame_id 'odom', expected the body "
+                             "frame 'base_link'"),
+                            (odometry(frame="world"), "frame 'world', but the planner accepts "
+                             "'map' or 'odom'")):
+            count = len(client.states())
+            client.odom_pub.publish(bad)
+            assert wait_for(lambda: any(needle in s["message"] for s in _statuses(client)[count:]),
+                            10.0), _statuses(client)[count:]
+            assert planner._start is start  # kept
+        refused = planner.set_parameters([Parameter("odometry.transform",
+                                                    value=[0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0])])[0]
+        assert not refused.successful and "is not unit" in refused.reason
+    finally:
+        planner.set_parameters([Parameter("odometry.transform",
+                                          value=[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])])
+
+
 def test_a_second_planner_with_the_same_name_is_warned_about(system):
     planner, _, client, context = system
     twin = PlannerNode(context=context)

@@ -51,7 +51,7 @@ def _nan_grid(fraction):
 
 
 def _odometry(client, x=np.nan, frame="map", q=Quaternion(w=1.0)):
-    msg = Odometry(header=client.header(frame))
+    msg = Odometry(header=client.header(frame), child_frame_id="base_link")
     msg.pose.pose.position.x = x
     msg.pose.pose.orientation = q
     return msg
@@ -75,8 +75,9 @@ BAD_INPUTS = {
     "goal off the map": (lambda c: c.send_goal(0.0, 25.0), "goal.com: (0.000, 25.000) is off the height map"),
     "unreachable goal": (lambda c: c.send_goal(0.0, 1.2, 6.0), "goal.com: the nearest terrain is"),
     "NaN odometry": (lambda c: c.odom_pub.publish(_odometry(c)), "odometry refused: odometry position contains NaN"),
-    "odometry in another frame": (lambda c: c.odom_pub.publish(_odometry(c, x=0.0, frame="odom")),
-                                  "odometry is in frame 'odom'"),
+    "odometry in another frame": (lambda c: c.odom_pub.publish(_odometry(c, x=0.0, frame="world")),
+                                  "odometry is in frame 'world', but the planner accepts 'map' "
+                                  "or 'odom'"),
 }
 
 

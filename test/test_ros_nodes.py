@@ -35,6 +35,8 @@ def test_without_a_height_map_it_plans_on_the_default_task_terrain(system):
     client.send_goal(0.0, 0.9, 0.0)
     assert wait_for(_finished(client, 0), TIMEOUT), client.states()
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+    # it says so: planned on the default task's terrain, not on a map
+    assert client.states()[-1]["terrain"] == "default_task 'obstacle' (no height map received)"
     # the simulator publishes its path and its verdict on two topics: wait for both, so that
     # neither arrives late into the next test's counts
     assert wait_for(lambda: client.count("plan") == 1 and client.count("verdict") == 1
@@ -194,7 +196,7 @@ def test_start_state_comes_from_the_latest_odometry(system):
     planner, _, client = system
     from nav_msgs.msg import Odometry
 
-    odom = Odometry(header=client.header())
+    odom = Odometry(header=client.header(), child_frame_id="base_link")
     odom.pose.pose.position.y, odom.pose.pose.position.z = -1.2, 1.1
     odom.pose.pose.orientation = conv.ros_quaternion(Q.from_axis_angle([0, 0, 1], np.pi / 2))
     client.odom_pub.publish(odom)
@@ -342,7 +344,7 @@ def test_odometry_out_of_order_from_the_future_or_impossibly_fast_is_refused(sys
     planner, _, client = system
 
     def odometry(y: float, stamp_shift_s: float = 0.0, vy: float = 0.0, wz: float = 0.0):
-        msg = Odometry(header=client.header())
+        msg = Odometry(header=client.header(), child_frame_id="base_link")
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         ns += int(stamp_shift_s * 1e9)
         msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

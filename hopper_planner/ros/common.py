@@ -49,6 +49,11 @@ DESCRIPTIONS = {
     "odometry": "which odometry may replace the start: max_future (s ahead of the node's clock); "
                 "older stamps than the one in use and twists beyond config/limits.yaml are "
                 "refused",
+    "odometry.frame_id": "a second frame odometry may be in ('' = only frame_id); its pose in "
+                         "frame_id is odometry.transform",
+    "odometry.transform": "static pose of odometry.frame_id in frame_id: x, y, z (m), qw, qx, qy, "
+                          "qz",
+    "odometry.child_frame_id": "body frame the odometry twist must be in ('' = not checked)",
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "plan_info_topic": "topic of the planner's plan info (the robot each plan was made for)",
@@ -299,6 +304,37 @@ def check_odometry(start: Any, stamp: tuple[int, int], last: Optional[tuple[int,
         raise conv.MessageError(error.reason) from None
 
 
+def check_transform(values: Any, name: str, tolerance: float) -> None:
+    """HopperPlannerError unless `values` is [x, y, z, qw, qx, qy, qz], finite, unit quaternion."""
+    v = np.asarray(values, float)
+    if v.shape != (7,) or not np.all(np.isfinite(v)):
+        raise HopperPlannerError(f"{name}: expected 7 finite numbers x, y, z, qw, qx, qy, qz, "
+                                 f"got {list(values)}")
+    if abs(np.linalg.norm(v[3:]) - 1.0) > tolerance:
+        raise HopperPlannerError(f"{name}: the quaternion {v[3:].tolist()} is not unit (norm "
+                                 f"{np.linalg.norm(v[3:]):.4f})")
+
+
+def odometry_in_planning_frame(msg: Any, settings: Any) -> Any:
+    """The start state of an Odometry message in the planning frame: its header frame must be
+    the planning frame or odometry.frame_id (then odometry.transform maps it), its
+    child_frame_id odometry.child_frame_id (unless that is empty). MessageError otherwise."""
+    frame, planning = msg.header.frame_id, settings["frame_id"]
+    second = settings["odometry.frame_id"]
+    if frame not in (planning, second) or not frame:
+        accepted = f"'{planning}'" + (f" or '{second}'" if second else "")
+        raise conv.MessageError(f"odometry is in frame '{frame}', but the planner accepts "
+                                f"{accepted} (odometry.frame_id)")
+    child = settings["odometry.child_frame_id"]
+    if child and msg.child_frame_id != child:
+        raise conv.MessageError(f"odometry twist is in child_frame_id '{msg.child_frame_id}', "
+                                f"expected the body frame '{child}' (odometry.child_frame_id)")
+    start = conv.start_from_odometry(msg, settings["quaternion_tolerance"])
+    if frame != planning:
+        start = conv.transform_start(start, settings["odometry.transform"])
+    return start
+
+
 def check_frame(frame: str, expected: str, what: str) -> Optional[str]:
     """None if `frame` is the planning frame, else the reason it is refused."""
     if frame != expected:
@@ -372,6 +408,31 @@ class BackgroundSpin:
         return bool(self.executor.shutdown(timeout_sec=timeout))
 
 
+HELP_FLAGS = ("-h", "--help")
+
+
+def wants_help(args: Optional[list[str]]) -> bool:
+    """-h or --help before any --ros-args (what follows --ros-args is ROS's)."""
+    argv = sys.argv[1:] if args is None else list(args)
+    if "--ros-args" in argv:
+        argv = argv[:argv.index("--ros-args")]
+    return any(a in HELP_FLAGS for a in argv)
+
+
+def node_help(node_name: str, summary: str, docs: str, program: Optional[str] = None) -> str:
+    """The --help text of a node: what it does, how to set parameters, every parameter with
+    its default and description."""
+    lines = [f"usage: {program or node_name} [--ros-args -p NAME:=VALUE ... | --params-file "
+             "FILE.yaml]", "", summary.strip(), "", f"topics: {docs}",
+             f"parameters (defaults from {resources.config_dir() / 'planner.yaml'}; "
+             "robot.*, initial.* and schedules are bounded by config/limits.yaml):"]
+    for name, value in config_defaults(node_name).items():
+        text = DESCRIPTIONS.get(name, DESCRIPTIONS.get(name.split(".")[0], ""))
+        flag = " (read-only)" if name in READ_ONLY else ""
+        lines.append(f"  {name} = {value!r}{flag}" + (f"\n      {text}" if text else ""))
+    return "\n".join(lines)
+
+
 PROCESS_PARAMETERS = ("spin_period", "shutdown_timeout", "duplicate_check_period")  # all > 0
 EXIT_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")  # what systemd, docker stop, launch and a terminal send
 
@@ -389,6 +450,13 @@ def run_node(node_class: type, args: Optional[list[str]] = None) -> None:
     with os._exit after rclpy's shutdown, so interpreter finalisation never meets CasADi
     objects in use (which aborted with "pure virtual method called")."""
     import signal
+
+    if wants_help(args):
+        module = sys.modules[node_class.__module__]
+        name = getattr(module, "NODE", node_class.__name__)
+        print(node_help(name, (module.__doc__ or "").split("\n\n")[0],
+                        f"msg_docs/{name}.md"))
+        return
 
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor

@@ -183,6 +183,18 @@ def start_from_odometry(msg: Odometry, quaternion_tolerance: float) -> StartStat
     return StartState(com=com, velocity=Q.rotate(q, v_body), orientation=q, angular_velocity=w_body)
 
 
+def transform_start(start: StartState, transform: Sequence[float]) -> StartState:
+    """A start state given in frame A, expressed in the planning frame P, where `transform`
+    (7,) = [x, y, z, qw, qx, qy, qz] is the pose of A in P (a static transform). The body
+    angular velocity is in the body frame and does not change."""
+    t = np.asarray(transform[:3], float)
+    q = np.asarray(transform[3:], float)
+    q = q / np.linalg.norm(q)
+    return StartState(com=t + Q.rotate(q, start.com), velocity=Q.rotate(q, start.velocity),
+                      orientation=Q.multiply(q, start.orientation),
+                      angular_velocity=start.angular_velocity.copy())
+
+
 # -- plan -> messages -------------------------------------------------------------------------
 
 def _vector3(v) -> Vector3:

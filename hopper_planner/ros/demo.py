@@ -89,6 +89,13 @@ def _print_status(msg: DiagnosticArray) -> None:
 
 
 def main(argv: Optional[list[str]] = None) -> int:
+    if common.wants_help(argv):
+        print(common.node_help("hopper_demo", __doc__.split("\n\n")[0] + "\n\n" +
+                               __doc__.split("\n\n")[1], "msg_docs/planner_node.md, "
+                               "msg_docs/simulator_node.md", program="hopper-demo")
+              + "\n(the hopper_demo section of config/planner.yaml; --ros-args parameters go "
+              "to both nodes)")
+        return 0
     rclpy.init(args=argv)
     settings = common.config_defaults("hopper_demo")
     executor = MultiThreadedExecutor(num_threads=3)

@@ -51,6 +51,8 @@ def load_settings(values: dict[str, Any]) -> Settings:
     """Validate parameter values by building the default task with them; raises on error."""
     if not values["frame_id"]:
         raise HopperPlannerError("frame_id: must not be empty")
+    common.check_transform(values["odometry.transform"], "odometry.transform",
+                           values["quaternion_tolerance"])
     for name in ("quaternion_tolerance", "height_map.crop_margin", "height_map.crop_quantum",
                  "markers.force_scale", "odometry.max_future") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
@@ -208,10 +210,7 @@ class PlannerNode(common.SettingsNode):
         settings = self._settings
         stamp = conv.stamp_key(msg.header.stamp)
         try:
-            reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "odometry")
-            if reason:
-                raise conv.MessageError(reason)
-            start = conv.start_from_odometry(msg, settings["quaternion_tolerance"])
+            start = common.odometry_in_planning_frame(msg, settings)
             common.check_odometry(start, stamp, self._odometry_stamp,
                                   self.get_clock().now().nanoseconds,
                                   settings["odometry.max_future"])
@@ -256,7 +255,9 @@ class PlannerNode(common.SettingsNode):
             return
         goal_text = ", ".join(f"{v:.3f}" for v in goal)
         request = self._submit(inputs, why="a newer goal")
-        self.get_logger().info(f"goal ({goal_text}) received: request {request.id}")
+        terrain = (f"height map {inputs.grid_stamp}" if inputs.grid is not None
+                   else f"the terrain of default_task '{settings['default_task']}' (no height map)")
+        self.get_logger().info(f"goal ({goal_text}) received: request {request.id} on {terrain}")
 
     # -- planning (worker thread) ---------------------------------------------------------------
     def _superseded(self, request: Request) -> None:
@@ -299,7 +300,10 @@ class PlannerNode(common.SettingsNode):
 
     def _solve_request(self, request: Request) -> None:
         inputs: Inputs = request.payload
-        about = {"request": request.id, "goal_stamp": inputs.goal_stamp, **self._map_used(inputs)}
+        about = {"request": request.id, "goal_stamp": inputs.goal_stamp, **self._map_used(inputs),
+                 "terrain": (f"height map {inputs.grid_stamp}" if inputs.grid is not None else
+                             f"default_task '{inputs.settings['default_task']}' (no height map "
+                             "received)")}
         if request.protected:
             about["protected"] = (f"true: {self._worker.max_preemptions} requests in a row were "
                                   "preempted, this one finishes (max_preemptions)")

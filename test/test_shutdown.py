@@ -165,7 +165,9 @@ def test_runtime_whole_numbers_for_reals_are_accepted_and_other_types_refused():
             assert not refused.successful and "expected a number" in refused.reason
             assert planner._settings.trial.robot.mass == 60.0   # unchanged
             absurd, = planner.set_parameters([Parameter("robot.mass", value=1e9)])
-            assert not absurd.successful and "plausible range" in absurd.reason
+            # refused by the descriptor's range (config/limits.yaml), before our check
+            assert not absurd.successful and "out of range" in absurd.reason \
+                and "Max: 1000.0" in absurd.reason, absurd.reason
             huge, = planner.set_parameters([Parameter("schedule.knots_per_phase", value=1000)])
             assert not huge.successful and "max_knots_per_phase" in huge.reason
             assert planner._settings.trial.robot.mass == 60.0
@@ -190,5 +192,28 @@ def test_cache_size_set_at_runtime_takes_effect():
             assert planner._terrains.size == 1
             planner._planner.compile(load_task("gap"))
             assert len(planner._planner._cache) == 1
+        finally:
+            planner.destroy_node()
+
+
+def test_parameters_carry_units_and_ranges_and_the_formulation_is_settable():
+    with ros_context(65) as context:
+        planner = PlannerNode(context=context)
+        try:
+            mass = planner.describe_parameter("robot.mass")
+            assert "[kg]" in mass.description
+            assert (mass.floating_point_range[0].from_value,
+                    mass.floating_point_range[0].to_value) == (0.5, 1000.0)
+            assert "[s]" in planner.describe_parameter("schedule.dt_max").description
+            assert planner.get_parameter("solver.linear_solver").value == "mumps"
+            bad, = planner.set_parameters([Parameter("solver.linear_solver", value="ma27")])
+            assert not bad.successful and "mumps" in bad.reason, bad.reason
+            ok = planner.set_parameters_atomically([
+                Parameter("solver.linear_solver", value="spral"),
+                Parameter("formulation.clearance.samples_per_interval", value=6)])
+            assert ok.successful, ok.reason
+            trial = planner._settings.trial
+            assert trial.solver.linear_solver == "spral"
+            assert trial.formulation.clearance.samples_per_interval == 6
         finally:
             planner.destroy_node()

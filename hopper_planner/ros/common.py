@@ -12,6 +12,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -111,10 +112,67 @@ def _flatten(data: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def config_defaults(node_name: str) -> dict[str, Any]:
-    """Dotted parameter names and defaults of `node_name` in config/planner.yaml."""
+# task sections a node also exposes key by key, with config/defaults.yaml's values as defaults
+EXTRA_SECTIONS = {"planner_node": ("formulation", "solver")}
+UNITS = {"robot.body_size": "m", "robot.mass": "kg", "robot.inertia": "kg m^2",
+         "robot.nominal_height": "m", "robot.kinematic_box_size": "m",
+         "robot.force_gain_max": "m g per cone ray", "robot.gravity": "m/s^2",
+         "robot.friction_coefficient": "1", "goal.max_tilt": "rad", "schedule.dt_min": "s",
+         "schedule.dt_max": "s", "schedule.max_turn_per_interval": "rad",
+         "schedule.max_hop_length": "m", "solver.max_wall_time": "s",
+         "initial.com": "m", "initial.velocity": "m/s", "initial.angular_velocity": "rad/s",
+         "markers.force_scale": "m/N", "height_map.crop_margin": "m",
+         "height_map.crop_quantum": "m", "height_map.replan_threshold": "m",
+         "odometry.max_future": "s", "quaternion_tolerance": "1", "budget": "s",
+         "contact_speed": "m/s", "rest_speed": "m/s, rad/s", "crop_margin": "m",
+         "plan_info_wait": "s", "spin_period": "s", "shutdown_timeout": "s",
+         "duplicate_check_period": "s"}
+
+
+def extra_defaults(node_name: str) -> dict[str, Any]:
+    """The task keys of EXTRA_SECTIONS not in the node's planner.yaml section, with their
+    config/defaults.yaml values (formulation.*, solver.linear_solver, ...)."""
+    sections = EXTRA_SECTIONS.get(node_name, ())
+    if not sections:
+        return {}
+    data = resources.load_yaml(resources.config_dir() / "defaults.yaml")
+    own = _node_defaults(node_name)
+    flat = _flatten({s: data[s] for s in sections})
+    return {k: v for k, v in flat.items() if k not in own}
+
+
+def _node_defaults(node_name: str) -> dict[str, Any]:
     data = resources.load_yaml(resources.config_dir() / "planner.yaml")
     return _flatten(data[node_name]["ros__parameters"])
+
+
+def config_defaults(node_name: str) -> dict[str, Any]:
+    """Dotted parameter names and defaults of `node_name`: its config/planner.yaml section,
+    then the task keys it exposes from config/defaults.yaml (extra_defaults)."""
+    return {**_node_defaults(node_name), **extra_defaults(node_name)}
+
+
+def parameter_range(name: str, value: Any, limits: dict[str, Any]) -> dict[str, Any]:
+    """ParameterDescriptor range fields for a scalar real parameter bounded in
+    config/limits.yaml (rqt offers a slider); {} otherwise."""
+    from rcl_interfaces.msg import FloatingPointRange
+    section, _, key = name.partition(".")
+    bounds = limits.get(section, {}).get(key) if isinstance(limits.get(section), dict) else None
+    if not isinstance(value, float) or not isinstance(bounds, list) or len(bounds) != 2:
+        return {}
+    return {"floating_point_range": [FloatingPointRange(from_value=float(bounds[0]),
+                                                        to_value=float(bounds[1]), step=0.0)]}
+
+
+def describe(name: str, node_name: str) -> str:
+    """A parameter's description with its unit."""
+    section = name.split(".")[0]
+    text = DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, ""))
+    if name in extra_defaults(node_name):
+        text = (f"task key {name} (docs/task_files.md, default from config/defaults.yaml); "
+                "overrides default_task's value when set to another value")
+    unit = UNITS.get(name)
+    return f"{text} [{unit}]" if unit else text
 
 
 def _is_real(value: Any) -> bool:
@@ -124,13 +182,24 @@ def _is_real(value: Any) -> bool:
 
 
 def declare_from_config(node: Node, node_name: str) -> None:
+    limits = load_limits()
     for name, value in config_defaults(node_name).items():
-        section = name.split(".")[0]
         # real-valued parameters take any type at declaration and are checked by
-        # parameter_values: ROS would refuse `-p robot.mass:=80` (an integer) with a traceback
-        node.declare_parameter(name, value, ParameterDescriptor(
-            name=name, description=DESCRIPTIONS.get(name, DESCRIPTIONS.get(section, "")),
-            dynamic_typing=name in DYNAMIC or _is_real(value), read_only=name in READ_ONLY))
+        # parameter_values: ROS would refuse `-p robot.mass:=80` (an integer) with a traceback.
+        # Scalars bounded in config/limits.yaml carry that range (rqt sliders; ROS checks it)
+        span = parameter_range(name, value, limits)
+        text = describe(name, node_name)
+        if span:
+            r = span["floating_point_range"][0]
+            text += f" (range {r.from_value:g} to {r.to_value:g}, config/limits.yaml)"
+        try:
+            node.declare_parameter(name, value, ParameterDescriptor(
+                name=name, description=text, dynamic_typing=name in DYNAMIC or _is_real(value),
+                read_only=name in READ_ONLY, **span))
+        except InvalidParameterValueException:  # an override outside the range
+            r = span["floating_point_range"][0]
+            raise HopperPlannerError(f"{name}: outside the plausible range [{r.from_value:g}, "
+                                     f"{r.to_value:g}] (config/limits.yaml)") from None
 
 
 def _as_real(name: str, value: Any, default: Any) -> Any:
@@ -279,9 +348,15 @@ def base_task_data(default_task: str) -> dict[str, Any]:
     return data
 
 
-def task_data(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
-    """The base task with the node's robot/schedule/solver/cost/initial parameters applied."""
-    return merge(base, nested(values, TASK_SECTIONS))
+def task_data(base: dict[str, Any], values: dict[str, Any],
+              extras: Optional[dict[str, Any]] = None) -> dict[str, Any]:
+    """The base task with the node's robot/schedule/solver/cost/initial/goal parameters
+    applied, and those of `extras` (name -> config/defaults.yaml value) only where they were
+    set to another value — so a default_task's own formulation stays unless a parameter
+    says otherwise."""
+    extras = extras or {}
+    chosen = {k: v for k, v in values.items() if k not in extras or v != extras[k]}
+    return merge(base, nested(chosen, TASK_SECTIONS + ("formulation",)))
 
 
 def check_odometry(start: Any, stamp: tuple[int, int], last: Optional[tuple[int, int]],
@@ -427,7 +502,7 @@ def node_help(node_name: str, summary: str, docs: str, program: Optional[str] = 
              f"parameters (defaults from {resources.config_dir() / 'planner.yaml'}; "
              "robot.*, initial.* and schedules are bounded by config/limits.yaml):"]
     for name, value in config_defaults(node_name).items():
-        text = DESCRIPTIONS.get(name, DESCRIPTIONS.get(name.split(".")[0], ""))
+        text = describe(name, node_name)
         flag = " (read-only)" if name in READ_ONLY else ""
         lines.append(f"  {name} = {value!r}{flag}" + (f"\n      {text}" if text else ""))
     return "\n".join(lines)

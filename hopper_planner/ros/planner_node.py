@@ -63,7 +63,8 @@ def load_settings(values: dict[str, Any]) -> Settings:
     for name in ("max_preemptions", "height_map.replan_threshold"):
         if not values[name] >= 0:
             raise HopperPlannerError(f"{name}: must be >= 0")
-    base = common.task_data(common.base_task_data(values["default_task"]), values)
+    base = common.task_data(common.base_task_data(values["default_task"]), values,
+                            common.extra_defaults(NODE))
     trial = task_from_dict(base, name="default")
     return Settings(values=values, base=base, default_terrain=trial.terrain, trial=trial)
 

@@ -284,6 +284,15 @@ def terminal_checks(task: Task, plan: Plan, sim: Trajectory, opt: ValidationOpti
         out.append(Check("final_tilt", lean <= goal.max_tilt, lean, goal.max_tilt, end, last,
                          f"simulated final tilt {np.degrees(lean):.2f} deg, at most "
                          f"{np.degrees(goal.max_tilt):.2f} (goal.max_tilt)", kind="simulation"))
+        missed = float(np.linalg.norm(sim.com[-1] - np.asarray(goal.com)))
+        if missed > opt.max_goal_error:
+            # a simulated end away from the plan's: the held final force then acts on a long
+            # lever, spins the body and makes the integrator crawl for a verdict already lost
+            out.append(Check("rest_holds", False, missed, opt.max_goal_error,
+                             end + opt.rest_hold_time, None, "not simulated: the simulated end "
+                             f"is {missed:.3g} m from the goal (goal_reached failed)",
+                             kind="simulation"))
+            return out
         after = hold(task.robot, sim, plan.foot[-1], plan.force[-1], opt.rest_hold_time,
                      opt.simulation(), budget)
         drift = float(np.max(np.linalg.norm(after.com - after.com[0], axis=1)))

@@ -138,8 +138,13 @@ def test_invalid_parameter_is_refused_with_a_reason(system):
     planner, _, _ = system
     from rclpy.parameter import Parameter
     result = planner.set_parameters([Parameter("robot.mass", value=-3.0)])[0]
-    assert not result.successful and "robot.mass" in result.reason and "> 0" in result.reason
+    # the descriptor's range (config/limits.yaml) refuses it before the node's own checks
+    assert not result.successful and "robot.mass" in result.reason and "range" in result.reason
     assert planner.get_parameter("robot.mass").value == 80.0
+    # in range, but no rigid body has these principal moments: the model's own check refuses
+    result = planner.set_parameters([Parameter("robot.inertia", value=[1.0, 1.0, 5.0])])[0]
+    assert not result.successful and "triangle" in result.reason, result.reason
+    assert list(planner.get_parameter("robot.inertia").value) != [1.0, 1.0, 5.0]
     result = planner.set_parameters([Parameter("schedule.knots_per_phase", value=1)])[0]
     assert not result.successful and "knots_per_phase" in result.reason
     result = planner.set_parameters([Parameter("default_task", value="volcano")])[0]

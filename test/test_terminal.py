@@ -66,6 +66,20 @@ def test_a_final_state_that_does_not_stay_put_fails_the_hold_check(rest_plans):
     assert not verdict.feasible
 
 
+def test_a_simulated_end_far_from_the_goal_fails_the_hold_without_simulating_it(rest_plans):
+    """A lateral push twice the normal force at the peak knot sends the simulated body metres
+    off: the hold after such an end is a verdict already lost and would spin a long lever for
+    seconds (the simulator node's budget), so it is reported failed, not simulated."""
+    task, plan = rest_plans["gap_rest"]
+    bad = copy.deepcopy(plan)
+    k = int(np.argmax(bad.force[:, 2]))
+    bad.force[k, 0] += 2.0 * bad.force[k, 2]
+    verdict = validate(task, bad, task.validation)
+    held = next(c for c in verdict.checks if c.name == "rest_holds")
+    assert {"goal_reached", "rest_holds"} <= verdict.failed(), verdict.summary()
+    assert "not simulated" in held.message and held.worst > task.validation.max_goal_error
+
+
 def test_a_final_velocity_goal_is_met_on_the_knots_and_in_the_simulation(planner):
     data = resources.load_yaml(resources.task_path("obstacle"))
     data["goal"]["velocity"] = [0.0, 1.0, 0.0]

@@ -17,3 +17,5 @@ initial:
 schedule:
   max_intervals: 600                   # knot intervals of one NLP (2 steps - 1 phases x knots): the
                                        # build's time and memory grow with them (70 intervals: 1.4 s)
+dense:
+  rate: [1.0, 1000.0]                  # Hz of ~/plan_dense (a 3 s plan at 1 kHz: 3001 points)

@@ -29,6 +29,8 @@ planner_node:
       transform: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # ... whose pose in frame_id is this static
                                         # transform: x, y, z, qw, qx, qy, qz (there is no TF lookup)
       child_frame_id: base_link         # the body frame the twist must be in ("" = not checked)
+    dense:
+      rate: 100.0                       # Hz: ~/plan_dense samples the plan this often (hopper_planner/dense.py)
     markers:
       snapshots: 10                     # body boxes drawn along the plan
       force_scale: 0.0002               # m per N for force arrows
@@ -77,8 +79,9 @@ simulator_node:
     plan_topic: /planner_node/plan
     forces_topic: /planner_node/contact_forces
     plan_info_topic: /planner_node/plan_info   # which robot (and map, goal) each plan was made for
-    plan_info_wait: 0.5                 # s to wait for a plan's plan_info; without it the robot is not
-                                        # checked (robot_check says so)
+    plan_dense_topic: /planner_node/plan_dense # the dense reference, compared with the re-integration
+    plan_info_wait: 0.5                 # s to wait for a plan's plan_info and dense plan; without them the
+                                        # robot and the dense plan are not checked (robot_check, dense_check say so)
     robot_tolerance: 1.0e-6             # relative: a plan made for robot parameters further from ours is
                                         # not validated ("cannot validate: ... another robot")
     contact_speed: 1.0e-6               # m/s: the foot is in contact where it does not move

@@ -78,7 +78,7 @@ class Client(Node):
         self.arrivals: dict[str, list[float]] = {}  # time.monotonic() of each kept message
         self.got: dict[str, list] = {k: [] for k in
                                      ("status", "plan", "forces", "com_path", "foot_path",
-                                      "markers", "verdict", "simulated_path")}
+                                      "markers", "verdict", "simulated_path", "dense")}
         latched = common.latched()
         self.map_pub = self.create_publisher(PointCloud2, "height_map", latched)
         self.goal_pub = self.create_publisher(PoseStamped, "goal_pose", 100)
@@ -86,6 +86,7 @@ class Client(Node):
         topics = [("status", DiagnosticArray, "/planner_node/status", common.latched(100)),
                   ("plan", MultiDOFJointTrajectory, "/planner_node/plan", latched),
                   ("forces", JointTrajectory, "/planner_node/contact_forces", latched),
+                  ("dense", MultiDOFJointTrajectory, "/planner_node/plan_dense", latched),
                   ("com_path", Path, "/planner_node/com_path", latched),
                   ("foot_path", Path, "/planner_node/foot_path", latched),
                   ("markers", MarkerArray, "/planner_node/markers", latched),

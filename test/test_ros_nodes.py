@@ -274,6 +274,53 @@ def _verdict_for(client, key):
     return None
 
 
+def test_plan_dense_is_sampled_at_the_rate_and_agrees_with_the_re_integration(system):
+    """~/plan_dense: points every 1/dense.rate s with accelerations, the knot plan's stamp,
+    and the simulator's re-integration of the knot plan within micrometres of it; a dense
+    plan shifted by 0.1 s in time is caught (dense_check FAILED, verdict ERROR)."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+    from ros_helpers import latched_publisher
+
+    planner, _, client = system
+    assert wait_for(lambda: client.count("dense") > 0 and client.count("verdict") > 0, TIMEOUT)
+    assert wait_for(lambda: _verdict_for(client, conv.stamp_key(client.last("dense").header.stamp))
+                    is not None, TIMEOUT)
+    dense_msg, plan = client.last("dense"), client.last("plan")
+    assert conv.stamp_key(dense_msg.header.stamp) == conv.stamp_key(plan.header.stamp)
+    rate = planner.get_parameter("dense.rate").value
+    t = np.array([conv.seconds(p.time_from_start) for p in dense_msg.points])
+    end = conv.seconds(plan.points[-1].time_from_start)
+    assert dense_msg.joint_names == ["com", "foot"] and abs(t[-1] - end) < 1e-9
+    assert np.allclose(np.diff(t)[:-1], 1.0 / rate, atol=1e-8) and np.diff(t)[-1] <= 1.0 / rate
+    assert all(len(p.accelerations) == 2 for p in dense_msg.points)
+    assert all(len(p.accelerations) == 2 for p in plan.points)  # the knots carry them too
+    verdict = conv.status_values(_verdict_for(client, conv.stamp_key(dense_msg.header.stamp)))
+    assert verdict["dense_check"].startswith("ok"), verdict
+    assert int(verdict["dense_points"]) == len(dense_msg.points)
+    assert max(float(v) for v in verdict["dense_com_rmse_m"].split(",")) < 1e-4
+    assert float(verdict["dense_orientation_rmse_rad"]) < 0.05
+
+    import copy
+    stamp = client.get_clock().now().to_msg()
+    shifted, plan2, forces2 = (copy.deepcopy(m) for m in (dense_msg, plan, client.last("forces")))
+    for m in (shifted, plan2, forces2):
+        m.header.stamp = stamp
+    late = [p for p in shifted.points if conv.seconds(p.time_from_start) + 0.1 < end]
+    for p in late:  # the same samples, labelled 0.1 s late
+        p.time_from_start = conv.duration(conv.seconds(p.time_from_start) + 0.1)
+    shifted.points = late
+    latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan_dense").publish(shifted)
+    latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan").publish(plan2)
+    latched_publisher(client, JointTrajectory, "/planner_node/contact_forces").publish(forces2)
+    key = conv.stamp_key(stamp)
+    assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT)
+    bad = _verdict_for(client, key)
+    values = conv.status_values(bad)
+    assert values["dense_check"].startswith("FAILED"), values
+    assert bad.status[0].level == DiagnosticStatus.ERROR
+
+
 def test_simulator_says_infeasible_or_cannot_validate(system):
     from diagnostic_msgs.msg import DiagnosticStatus
     from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory

@@ -58,7 +58,10 @@ DESCRIPTIONS = {
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "plan_info_topic": "topic of the planner's plan info (the robot each plan was made for)",
-    "plan_info_wait": "s to wait for a plan's plan info; without it the robot is not checked",
+    "plan_dense_topic": "topic of the planner's dense plan, compared with the re-integrated motion",
+    "dense": "~/plan_dense: rate (Hz) at which the plan is sampled between knots",
+    "plan_info_wait": "s to wait for a plan's plan info and dense plan; without them the robot "
+                      "and the dense plan are not checked",
     "robot_tolerance": "relative difference of robot parameters above which a plan counts as made "
                        "for another robot",
     "contact_speed": "foot speed (m/s) below which a knot counts as in contact",
@@ -76,8 +79,8 @@ TASK_SECTIONS = ("robot", "schedule", "solver", "cost", "initial", "goal")
 DYNAMIC = ("schedule.steps", "schedule.knots_per_phase")  # an integer or "auto"
 # set at start-up only (ROS refuses runtime changes with a reason): topics are created once,
 # the spin slice is fixed, and a frame changed under accepted maps and odometry would mix frames
-READ_ONLY = ("frame_id", "plan_topic", "forces_topic", "plan_info_topic", "spin_period",
-             "duplicate_check_period")
+READ_ONLY = ("frame_id", "plan_topic", "forces_topic", "plan_info_topic", "plan_dense_topic",
+             "spin_period", "duplicate_check_period")
 
 
 def latched(depth: int = 1) -> QoSProfile:
@@ -126,7 +129,7 @@ UNITS = {"robot.body_size": "m", "robot.mass": "kg", "robot.inertia": "kg m^2",
          "odometry.max_future": "s", "quaternion_tolerance": "1", "budget": "s",
          "contact_speed": "m/s", "rest_speed": "m/s, rad/s", "crop_margin": "m",
          "plan_info_wait": "s", "spin_period": "s", "shutdown_timeout": "s",
-         "duplicate_check_period": "s"}
+         "duplicate_check_period": "s", "dense.rate": "Hz"}
 
 
 def extra_defaults(node_name: str) -> dict[str, Any]:

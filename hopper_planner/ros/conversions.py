@@ -21,7 +21,9 @@ from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOF
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hopper_planner.terrain.height_map import HeightGrid  # noqa: F401  (the core's grid)
+from hopper_planner import dense
 from hopper_planner import quaternion as Q
+from hopper_planner.model import RobotModel
 from hopper_planner.plan import Plan, SolverStats
 
 PLAN_JOINTS = ("com", "foot")
@@ -208,22 +210,57 @@ def foot_velocities(plan: Plan) -> np.ndarray:
     return out
 
 
-def plan_to_trajectory(plan: Plan, header: Header) -> MultiDOFJointTrajectory:
+def plan_to_trajectory(plan: Plan, header: Header,
+                       robot: Optional[RobotModel] = None) -> MultiDOFJointTrajectory:
     """Joints ``com`` (pose: CoM position + body orientation; twist: CoM velocity and angular
     velocity, both in the world frame) and ``foot`` (position; twist: foot velocity over the
-    interval that starts at the knot)."""
+    interval that starts at the knot). With `robot`, each knot's accelerations too: the CoM's
+    f/m - g and the body's Euler I⁻¹(τ - ω × Iω) in the world frame; the foot's zero."""
     foot_v = foot_velocities(plan)
-    omega_world = Q.rotate(plan.quat_wxyz, plan.omega_body)
+    motion = dense.sample(plan, robot, plan.t) if robot is not None else None
+    return _trajectory(header, plan.t, plan.com, plan.quat_wxyz, plan.velocity,
+                       Q.rotate(plan.quat_wxyz, plan.omega_body), plan.foot, foot_v, motion)
+
+
+def dense_to_trajectory(motion: "dense.DenseMotion", header: Header) -> MultiDOFJointTrajectory:
+    """The dense samples (dense.sample_at_rate) as ``~/plan_dense``: the joints, frames and
+    twists of plan_to_trajectory, with accelerations at every point."""
+    return _trajectory(header, motion.t, motion.com, motion.quat_wxyz, motion.velocity,
+                       motion.omega_world, motion.foot, motion.foot_velocity, motion)
+
+
+def _trajectory(header: Header, t, com, quat, velocity, omega_world, foot, foot_v,
+                motion: Optional["dense.DenseMotion"]) -> MultiDOFJointTrajectory:
+    """Points (M) of joints com and foot; arrays (M, 3) or (M, 4); accelerations from `motion`."""
+    if motion is not None:
+        accel, angular = motion.acceleration, motion.angular_acceleration_world
     points = []
-    for k in range(plan.n_knots):
-        com = Transform(translation=_vector3(plan.com[k]), rotation=ros_quaternion(plan.quat_wxyz[k]))
-        foot = Transform(translation=_vector3(plan.foot[k]), rotation=Quaternion(w=1.0))
-        points.append(MultiDOFJointTrajectoryPoint(
-            transforms=[com, foot],
-            velocities=[Twist(linear=_vector3(plan.velocity[k]), angular=_vector3(omega_world[k])),
+    for k in range(t.shape[0]):
+        point = MultiDOFJointTrajectoryPoint(
+            transforms=[Transform(translation=_vector3(com[k]), rotation=ros_quaternion(quat[k])),
+                        Transform(translation=_vector3(foot[k]), rotation=Quaternion(w=1.0))],
+            velocities=[Twist(linear=_vector3(velocity[k]), angular=_vector3(omega_world[k])),
                         Twist(linear=_vector3(foot_v[k]))],
-            time_from_start=duration(plan.t[k])))
+            time_from_start=duration(float(t[k])))
+        if motion is not None:
+            point.accelerations = [Twist(linear=_vector3(accel[k]), angular=_vector3(angular[k])),
+                                   Twist()]
+        points.append(point)
     return MultiDOFJointTrajectory(header=header, joint_names=list(PLAN_JOINTS), points=points)
+
+
+def dense_from_trajectory(msg: MultiDOFJointTrajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times (M,), CoM positions (M, 3) and orientations (M, 4, wxyz) of a ``~/plan_dense``."""
+    if list(msg.joint_names) != list(PLAN_JOINTS) or not msg.points:
+        raise MessageError(f"a dense plan needs points of joints {list(PLAN_JOINTS)}")
+    t = np.array([seconds(p.time_from_start) for p in msg.points])
+    com = np.array([[p.transforms[0].translation.x, p.transforms[0].translation.y,
+                     p.transforms[0].translation.z] for p in msg.points])
+    quat = np.array([[p.transforms[0].rotation.w, p.transforms[0].rotation.x,
+                      p.transforms[0].rotation.y, p.transforms[0].rotation.z] for p in msg.points])
+    if not (np.all(np.isfinite(com)) and np.all(np.isfinite(quat)) and np.all(np.diff(t) > 0)):
+        raise MessageError("dense plan has NaN, infinity or times that do not increase")
+    return t, com, Q.normalize(quat)
 
 
 def forces_to_trajectory(plan: Plan, header: Header) -> JointTrajectory:

@@ -18,7 +18,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from hopper_planner import resources
+from hopper_planner import dense, resources
 from hopper_planner.errors import HopperPlannerError, TerrainError
 from hopper_planner.plan import Plan
 from hopper_planner.planner import Planner
@@ -108,6 +108,7 @@ class PlannerNode(common.SettingsNode):
         latched = common.latched()
         self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
         self._pub_forces = self.create_publisher(JointTrajectory, "~/contact_forces", latched)
+        self._pub_dense = self.create_publisher(MultiDOFJointTrajectory, "~/plan_dense", latched)
         self._pub_com = self.create_publisher(Path, "~/com_path", latched)
         self._pub_foot = self.create_publisher(Path, "~/foot_path", latched)
         self._pub_markers = self.create_publisher(MarkerArray, "~/markers", latched)
@@ -388,7 +389,10 @@ class PlannerNode(common.SettingsNode):
         self._pub_info.publish(conv.status_array(header, INFO_NAME, "succeeded", "plan made for", {
             "goal_stamp": inputs.goal_stamp, **self._map_used(inputs),
             **conv.robot_values(task.robot)}))
-        self._pub_plan.publish(conv.plan_to_trajectory(plan, header))
+        # the dense reference before the knots, so the simulator has it when the plan arrives
+        self._pub_dense.publish(conv.dense_to_trajectory(
+            dense.sample_at_rate(plan, task.robot, s["dense.rate"]), header))
+        self._pub_plan.publish(conv.plan_to_trajectory(plan, header, task.robot))
         self._pub_forces.publish(conv.forces_to_trajectory(plan, header))
         self._pub_com.publish(conv.path_message(plan.com, plan.quat_wxyz, plan.t, header))
         self._pub_foot.publish(conv.path_message(plan.foot, None, plan.t, header))

@@ -16,9 +16,11 @@ from nav_msgs.msg import Path
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
+from hopper_planner import dense
 from hopper_planner.errors import BudgetExceeded, HopperPlannerError, TerrainError
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
+from hopper_planner.ros.stamped import StampedStore
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
 from hopper_planner.simulation import Budget
@@ -26,7 +28,7 @@ from hopper_planner.validation import Verdict, validate
 
 NODE = "simulator_node"
 VERDICT_NAME = "hopper_planner: simulated plan"
-INFOS_KEPT = 16  # plan_info messages remembered (by plan stamp) for plans still to arrive
+KEPT = 16  # plan_info and dense plan messages remembered (by plan stamp) for plans to come
 
 
 @dataclass
@@ -55,8 +57,8 @@ class SimulatorNode(common.SettingsNode):
         super().__init__(NODE, load_settings, **kwargs)
         self._plans: dict[tuple[int, int], MultiDOFJointTrajectory] = {}
         self._forces: dict[tuple[int, int], JointTrajectory] = {}
-        self._infos: dict[tuple[int, int], dict[str, str]] = {}  # plan stamp -> plan_info values
-        self._info_arrived = threading.Condition()
+        self._infos: StampedStore[dict[str, str]] = StampedStore(KEPT)  # plan_info values
+        self._dense: StampedStore[MultiDOFJointTrajectory] = StampedStore(KEPT)
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_version = 0
         self._terrains = common.TerrainCache(2)
@@ -69,6 +71,9 @@ class SimulatorNode(common.SettingsNode):
                                  self._on_forces, latched)
         self.create_subscription(DiagnosticArray, self._settings["plan_info_topic"],
                                  self._on_info, common.latched(10))
+        self.create_subscription(MultiDOFJointTrajectory, self._settings["plan_dense_topic"],
+                                 lambda m: self._dense.put(conv.stamp_key(m.header.stamp), m),
+                                 latched)
         common.subscribe_height_map(
             self, self._on_height_map,
             lambda reason: self.get_logger().warning(f"height map refused: {reason}"),
@@ -90,23 +95,7 @@ class SimulatorNode(common.SettingsNode):
             self._grid, self._grid_version = grid, self._grid_version + 1
 
     def _on_info(self, msg: DiagnosticArray) -> None:
-        with self._info_arrived:
-            self._infos[conv.stamp_key(msg.header.stamp)] = conv.status_values(msg)
-            while len(self._infos) > INFOS_KEPT:
-                self._infos.pop(next(iter(self._infos)))
-            self._info_arrived.notify_all()
-
-    def _plan_info(self, key: tuple[int, int], wait: float,
-                   stop: threading.Event) -> Optional[dict[str, str]]:
-        """The plan_info of the plan stamped `key`, waiting up to `wait` s for it."""
-        end = time.monotonic() + wait
-        with self._info_arrived:
-            while key not in self._infos and not stop.is_set():
-                left = end - time.monotonic()
-                if left <= 0.0:
-                    return None
-                self._info_arrived.wait(min(left, 0.05))
-            return self._infos.get(key)
+        self._infos.put(conv.stamp_key(msg.header.stamp), conv.status_values(msg))
 
     def _on_plan(self, msg: MultiDOFJointTrajectory) -> None:
         self._pair(conv.stamp_key(msg.header.stamp), plan=msg)
@@ -130,7 +119,7 @@ class SimulatorNode(common.SettingsNode):
     def _validate(self, request: Request) -> None:
         trajectory, forces, grid, version, settings = request.payload
         header = Header(stamp=trajectory.header.stamp, frame_id=settings["frame_id"])
-        info = self._plan_info(conv.stamp_key(header.stamp), settings["plan_info_wait"],
+        info = self._infos.get(conv.stamp_key(header.stamp), settings["plan_info_wait"],
                                request.stop)
         if info is None:
             robot_check = (f"not checked: no plan_info for this plan within "
@@ -168,9 +157,37 @@ class SimulatorNode(common.SettingsNode):
         sim = verdict.simulated
         self._pub_path.publish(conv.path_message(sim.com, sim.quat_wxyz, sim.t, header))
         summary = verdict.summary().splitlines()[0]
-        self.get_logger().info(f"plan {header.stamp.sec}.{header.stamp.nanosec:09d}: {summary}")
-        self._publish_verdict(header, "OK" if verdict.feasible else "ERROR", summary,
-                              {**verdict_values(verdict), "robot_check": robot_check})
+        dense_values, dense_ok = self._dense_check(header, sim, task, settings, request.stop)
+        self.get_logger().info(f"plan {header.stamp.sec}.{header.stamp.nanosec:09d}: {summary}"
+                               f"; dense plan: {dense_values['dense_check']}")
+        self._publish_verdict(header, "OK" if verdict.feasible and dense_ok else "ERROR", summary,
+                              {**verdict_values(verdict), "robot_check": robot_check,
+                               **dense_values})
+
+    def _dense_check(self, header: Header, sim: Any, task: Task, settings: Settings,
+                     stop: threading.Event) -> tuple[dict[str, str], bool]:
+        """The plan's ~/plan_dense against the re-integrated motion at the dense times: CoM
+        and orientation RMSE, within the task's max_com_rmse and max_orientation_error (the
+        knots' own tolerances). Not checked (and not failed) when no dense plan came."""
+        msg = self._dense.get(conv.stamp_key(header.stamp), settings["plan_info_wait"], stop)
+        if msg is None:
+            return {"dense_check": f"not checked: no dense plan within "
+                                   f"{settings['plan_info_wait']} s"}, True
+        try:
+            t, com, quat = conv.dense_from_trajectory(msg)
+        except conv.MessageError as error:
+            return {"dense_check": f"FAILED: {error}"}, False
+        if t[0] < sim.t[0] - 1e-9 or t[-1] > sim.t[-1] + 1e-9:
+            return {"dense_check": "FAILED: the dense plan's times leave the plan's"}, False
+        com_rmse, angle_rmse = dense.errors_against(t, com, quat, sim)
+        opt = task.validation
+        ok = bool(np.all(com_rmse <= opt.max_com_rmse)) and angle_rmse <= opt.max_orientation_error
+        text = (f"{'ok' if ok else 'FAILED'}: {t.size} points, CoM RMSE "
+                f"{np.array2string(com_rmse, precision=3)} m (at most {opt.max_com_rmse}), "
+                f"orientation RMSE {angle_rmse:.3g} rad (at most {opt.max_orientation_error})")
+        return {"dense_check": text, "dense_points": str(t.size),
+                "dense_com_rmse_m": ",".join(f"{v:.6g}" for v in com_rmse),
+                "dense_orientation_rmse_rad": f"{angle_rmse:.6g}"}, ok
 
     def _task_for(self, plan, grid, version, settings: Settings) -> Task:
         data = dict(settings.base)

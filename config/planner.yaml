@@ -9,6 +9,9 @@ planner_node:
     shutdown_timeout: 1.0               # s: on SIGINT/SIGTERM/SIGHUP the running solve is stopped and
                                         # the process exits about this soon (a build is abandoned)
     duplicate_check_period: 2.0         # s between checks for another node of this name on the domain
+    record_dir: ""                      # a folder: every plan's messages, statuses, accepted maps, goals and
+                                        # verdicts go into a rosbag2 MCAP bag planner_node_<UTC time> in it
+    verdict_topic: /simulator_node/verdict  # verdicts recorded with the plans (only with record_dir)
     default_task: obstacle              # shipped task name or task file: terrain used without a
                                         # height map, plus formulation/guess/validation settings
     use_goal_orientation: false         # true: the final orientation equals the goal pose's

@@ -117,6 +117,20 @@ def prepare_output(path: Path, is_dir: bool, option: str) -> None:
         raise HopperPlannerError(f"{option} {path}: is a folder, expected a file name")
 
 
+def record_bag(path: Path, task: Task, plan: Plan, verdict: Optional[Verdict]) -> str:
+    """The plan as planner_node would publish it, in a rosbag2 MCAP bag (needs the ROS 2
+    message packages: imported only here, the core stays ROS-free)."""
+    from hopper_planner.ros import common, outputs
+
+    values = common.config_defaults("planner_node")
+    counts = outputs.record_plan(str(path), task, plan, verdict, values["frame_id"],
+                                 outputs.OutputOptions.from_values(values),
+                                 {"task": task.name, "iterations": str(plan.solver.iterations),
+                                  "solve_time_s": f"{plan.solver.solve_time_s:.3f}",
+                                  "max_violation": f"{plan.solver.max_violation:.3g}"})
+    return f"bag written to {path}: " + ", ".join(f"{t} ({n})" for t, n in counts.items())
+
+
 EPILOG = """exit status: 0 plan found (and, with --validate, judged feasible); 1 no feasible plan
 or the re-integration found it infeasible; 2 bad input (the message names the key).
 task files: docs/task_files.md; shipped tasks: config/tasks/."""
@@ -134,6 +148,9 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--validate", action="store_true",
                         help="re-integrate the plan and compare with the paper")
     parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    parser.add_argument("--bag", type=Path, metavar="DIR",
+                        help="record the plan's messages, as planner_node publishes them (and the "
+                             "verdict with --validate), as a rosbag2 MCAP bag in the new folder DIR")
     parser.add_argument("--export-height-map", type=Path, metavar="FILE.npy",
                         help="write the task's terrain as a gridded height map and exit")
     parser.add_argument("--resolution", type=float, default=0.05,
@@ -144,6 +161,10 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
                                      (args.export_height_map, False, "--export-height-map")):
             if path is not None:
                 prepare_output(path, is_dir, option)
+        if args.bag is not None:
+            if args.bag.exists():
+                raise HopperPlannerError(f"--bag {args.bag}: exists already (a bag is a new folder)")
+            prepare_output(args.bag, False, "--bag")
         task = load_task(args.task)
         if args.export_height_map:
             print(export_height_map(task, args.export_height_map, args.resolution))
@@ -172,6 +193,8 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
 
         for path in write_all(task, plan, verdict.simulated, args.plot):
             print(f"figure {path}")
+    if args.bag is not None:
+        print(record_bag(args.bag, task, plan, verdict))
     return 0 if verdict is None or verdict.feasible or not args.validate else 1
 
 

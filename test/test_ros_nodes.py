@@ -184,17 +184,20 @@ def test_gap_in_a_height_map_is_found_and_leapt(system):
     stamp = planner._grid_stamp
     client.send_map(scenario_grid("gap", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
     assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
-    start, plans, verdicts = len(client.states()), client.count("plan"), client.count("verdict")
+    start, plans = len(client.states()), client.count("plan")
     client.send_goal(0.0, 0.9, 0.0)
     assert wait_for(_finished(client, start), TIMEOUT)
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
-    assert wait_for(lambda: client.count("plan") == plans + 1 and client.count("verdict") == verdicts + 1,
-                    TIMEOUT)
+    assert wait_for(lambda: client.count("plan") == plans + 1, TIMEOUT)
+    key = conv.stamp_key(client.last("plan").header.stamp)
+    # this plan's forces and verdict (topics have no order between them)
+    assert wait_for(lambda: conv.stamp_key(client.last("forces").header.stamp) == key
+                    and _verdict_for(client, key) is not None, TIMEOUT)
     plan = conv.plan_from_messages(client.last("plan"), client.last("forces"), 1e-6)
     holds = plan.foot[plan.contact, 1]
     assert np.all((holds < -0.5) | (holds > 0.5)) and holds.min() < -0.5 < 0.5 < holds.max()
     assert plan.foot[:, 2].min() > -1e-6  # never below the ground, let alone in the gap
-    assert conv.status_values(client.last("verdict"))["feasible"] == "True"
+    assert conv.status_values(_verdict_for(client, key))["feasible"] == "True"
 
 
 def test_start_state_comes_from_the_latest_odometry(system):
@@ -368,6 +371,9 @@ def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
     assert final["state"] == "succeeded", final
     assert final["schedule"] == "automatic" and int(final["steps"]) >= 3, final
     assert "chosen" in final["schedule_tries"]
+    # the plan the final status names (a status may overtake its plan: no order across topics)
+    assert wait_for(lambda: "{}.{:09d}".format(*conv.stamp_key(client.last("plan").header.stamp))
+                    == final["plan_stamp"], 10.0)
     end = client.last("plan").points[-1]
     twist = end.velocities[0]
     assert np.allclose([twist.linear.x, twist.linear.y, twist.linear.z], 0.0, atol=1e-6)

@@ -58,6 +58,9 @@ DESCRIPTIONS = {
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "plan_info_topic": "topic of the planner's plan info (the robot each plan was made for)",
+    "record_dir": "folder for a rosbag2 MCAP bag of everything this node publishes, with the "
+                  "accepted maps, goals and verdicts ('' = no recording; set at start-up)",
+    "verdict_topic": "the simulator's verdict topic, recorded with the plans when record_dir is set",
     "plan_dense_topic": "topic of the planner's dense plan, compared with the re-integrated motion",
     "dense": "~/plan_dense: rate (Hz) at which the plan is sampled between knots",
     "plan_info_wait": "s to wait for a plan's plan info and dense plan; without them the robot "
@@ -80,7 +83,7 @@ DYNAMIC = ("schedule.steps", "schedule.knots_per_phase")  # an integer or "auto"
 # set at start-up only (ROS refuses runtime changes with a reason): topics are created once,
 # the spin slice is fixed, and a frame changed under accepted maps and odometry would mix frames
 READ_ONLY = ("frame_id", "plan_topic", "forces_topic", "plan_info_topic", "plan_dense_topic",
-             "spin_period", "duplicate_check_period")
+             "spin_period", "duplicate_check_period", "record_dir", "verdict_topic")
 
 
 def latched(depth: int = 1) -> QoSProfile:

@@ -18,20 +18,19 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from hopper_planner import dense, resources
+from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError, TerrainError
 from hopper_planner.plan import Plan
 from hopper_planner.planner import Planner
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
+from hopper_planner.ros import outputs, recording
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
 from hopper_planner.terrain import Terrain
 from hopper_planner.terrain.height_map import same_grid, terrain_change
 
 NODE = "planner_node"
-STATUS_NAME = "hopper_planner: plan"
-INFO_NAME = "hopper_planner: plan info"
 
 
 @dataclass
@@ -106,18 +105,27 @@ class PlannerNode(common.SettingsNode):
         self._active: Optional[tuple[Request, Inputs]] = None   # the newest request not finished
         self._published: Optional[tuple[Request, Inputs, str]] = None  # last plan: its plan stamp
         latched = common.latched()
-        self._pub_plan = self.create_publisher(MultiDOFJointTrajectory, "~/plan", latched)
-        self._pub_forces = self.create_publisher(JointTrajectory, "~/contact_forces", latched)
-        self._pub_dense = self.create_publisher(MultiDOFJointTrajectory, "~/plan_dense", latched)
-        self._pub_com = self.create_publisher(Path, "~/com_path", latched)
-        self._pub_foot = self.create_publisher(Path, "~/foot_path", latched)
-        self._pub_markers = self.create_publisher(MarkerArray, "~/markers", latched)
+        kinds = {"plan_info": (DiagnosticArray, common.latched(10)),
+                 "plan_dense": (MultiDOFJointTrajectory, latched),
+                 "plan": (MultiDOFJointTrajectory, latched),
+                 "contact_forces": (JointTrajectory, latched), "com_path": (Path, latched),
+                 "foot_path": (Path, latched), "markers": (MarkerArray, latched)}
+        self._pubs = {name: self.create_publisher(kinds[name][0], f"~/{name}", kinds[name][1])
+                      for name in outputs.ORDER}
         self._pub_status = self.create_publisher(DiagnosticArray, "~/status", common.latched(100))
-        self._pub_info = self.create_publisher(DiagnosticArray, "~/plan_info", common.latched(10))
-        common.subscribe_height_map(
+        # record_dir: every plan's messages, the statuses, accepted maps and goals (and the
+        # simulator's verdicts) go into one rosbag2 MCAP bag for this run
+        self._recorder = recording.open_recorder(self._settings["record_dir"], NODE)
+        if self._recorder is not None:
+            self.create_subscription(DiagnosticArray, self._settings["verdict_topic"],
+                                     lambda m: self._record(self._settings["verdict_topic"], m),
+                                     common.latched(10))
+            self.get_logger().info(f"recording to {self._recorder.path}")
+        self._map_topic = common.subscribe_height_map(
             self, self._on_height_map, self._refuse_height_map,
-            lambda: self._settings.trial.formulation.height_map.max_input_bytes)
-        self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10)
+            lambda: self._settings.trial.formulation.height_map.max_input_bytes).topic_name
+        self._goal_topic = self.create_subscription(PoseStamped, "goal_pose", self._on_goal,
+                                                    10).topic_name
         self.create_subscription(Odometry, "odom", self._on_odometry, 10)
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])
@@ -139,8 +147,16 @@ class PlannerNode(common.SettingsNode):
     # -- inputs -------------------------------------------------------------------------------
     def _status(self, state: str, message: str, **values: Any) -> None:
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._settings["frame_id"])
-        common.publish_unless_shut_down(self, self._pub_status, conv.status_array(
-            header, STATUS_NAME, state, message, values))
+        self._emit(self._pub_status, conv.status_array(header, outputs.STATUS_NAME, state, message, values))
+
+    def _emit(self, publisher: Any, msg: Any) -> None:
+        """Publish (unless shutting down) and record when record_dir is set."""
+        if common.publish_unless_shut_down(self, publisher, msg):
+            self._record(publisher.topic_name, msg)
+
+    def _record(self, topic: str, msg: Any) -> None:
+        if self._recorder is not None:
+            self._recorder.write(topic, msg, self.get_clock().now().nanoseconds)
 
     def _refuse_height_map(self, reason: str, **values: Any) -> None:
         self.get_logger().warning(f"height map refused: {reason}")
@@ -172,6 +188,7 @@ class PlannerNode(common.SettingsNode):
                          input="height_map", map_stamp=stamp)
             return
         self.get_logger().info(text)
+        self._record(self._map_topic, msg)
         self._status("accepted", text, input="height_map", map_stamp=stamp)
         if active is None:
             return
@@ -226,6 +243,7 @@ class PlannerNode(common.SettingsNode):
 
     def _on_goal(self, msg: PoseStamped) -> None:
         settings = self._settings
+        self._record(self._goal_topic, msg)
         goal_stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
         try:
             reason = common.check_frame(msg.header.frame_id, settings["frame_id"], "goal")
@@ -382,38 +400,14 @@ class PlannerNode(common.SettingsNode):
         return {"map_stamp": inputs.grid_stamp} if inputs.grid_stamp is not None else {}
 
     def publish_plan(self, task: Task, plan: Plan, inputs: Inputs):
-        """Publish every output with one stamp and frame; returns the stamp."""
+        """Publish every output with one stamp and frame, in outputs.ORDER; returns the stamp."""
         s = inputs.settings
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=s["frame_id"])
-        # first what the plan was made for (robot, map, goal): the simulator checks its robot
-        self._pub_info.publish(conv.status_array(header, INFO_NAME, "succeeded", "plan made for", {
-            "goal_stamp": inputs.goal_stamp, **self._map_used(inputs),
-            **conv.robot_values(task.robot)}))
-        # the dense reference before the knots, so the simulator has it when the plan arrives
-        self._pub_dense.publish(conv.dense_to_trajectory(
-            dense.sample_at_rate(plan, task.robot, s["dense.rate"]), header))
-        self._pub_plan.publish(conv.plan_to_trajectory(plan, header, task.robot))
-        self._pub_forces.publish(conv.forces_to_trajectory(plan, header))
-        self._pub_com.publish(conv.path_message(plan.com, plan.quat_wxyz, plan.t, header))
-        self._pub_foot.publish(conv.path_message(plan.foot, None, plan.t, header))
-        self._pub_markers.publish(conv.plan_markers(
-            plan, header, task.robot.body_size, s["markers.snapshots"], s["markers.force_scale"],
-            self._marker_terrain(task, plan, inputs)))
+        messages = outputs.plan_messages(task, plan, header, outputs.OutputOptions.from_values(s.values),
+                                         {"goal_stamp": inputs.goal_stamp, **self._map_used(inputs)})
+        for name in outputs.ORDER:
+            self._emit(self._pubs[name], messages[name])
         return header.stamp
-
-    def _marker_terrain(self, task: Task, plan: Plan, inputs: Inputs) -> conv.HeightGrid:
-        """The terrain around the plan as a grid of at most markers.max_terrain_points cells."""
-        limit = inputs.settings["markers.max_terrain_points"]
-        lo = plan.com[:, :2].min(axis=0) - 0.5
-        hi = plan.com[:, :2].max(axis=0) + 0.5
-        res = max(float(np.sqrt(np.prod(hi - lo) / limit)), 0.01)
-        nx, ny = (max(1, int(n)) for n in np.floor((hi - lo) / res))
-        while nx * ny > limit:  # floor can still leave one row or column too many
-            res *= 1.01
-            nx, ny = (max(1, int(n)) for n in np.floor((hi - lo) / res))
-        gx, gy = np.meshgrid(lo[0] + res * np.arange(nx), lo[1] + res * np.arange(ny))
-        heights = task.terrain.height(np.stack([gx, gy], axis=-1))
-        return conv.HeightGrid(heights=heights, resolution=res, origin=(float(lo[0]), float(lo[1])))
 
     # -- lifecycle ------------------------------------------------------------------------------
     @property
@@ -422,6 +416,8 @@ class PlannerNode(common.SettingsNode):
 
     def destroy_node(self) -> None:
         self._worker.shutdown(timeout=self._settings["solver.max_wall_time"] + 5.0)
+        if self._recorder is not None:
+            self._recorder.close()
         super().destroy_node()
 
 

@@ -20,14 +20,14 @@ from hopper_planner import dense
 from hopper_planner.errors import BudgetExceeded, HopperPlannerError, TerrainError
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
+from hopper_planner.ros import outputs
 from hopper_planner.ros.stamped import StampedStore
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
 from hopper_planner.simulation import Budget
-from hopper_planner.validation import Verdict, validate
+from hopper_planner.validation import validate
 
 NODE = "simulator_node"
-VERDICT_NAME = "hopper_planner: simulated plan"
 KEPT = 16  # plan_info and dense plan messages remembered (by plan stamp) for plans to come
 
 
@@ -161,7 +161,7 @@ class SimulatorNode(common.SettingsNode):
         self.get_logger().info(f"plan {header.stamp.sec}.{header.stamp.nanosec:09d}: {summary}"
                                f"; dense plan: {dense_values['dense_check']}")
         self._publish_verdict(header, "OK" if verdict.feasible and dense_ok else "ERROR", summary,
-                              {**verdict_values(verdict), "robot_check": robot_check,
+                              {**outputs.verdict_values(verdict), "robot_check": robot_check,
                                **dense_values})
 
     def _dense_check(self, header: Header, sim: Any, task: Task, settings: Settings,
@@ -213,27 +213,11 @@ class SimulatorNode(common.SettingsNode):
 
     def _publish_verdict(self, header: Header, state: str, message: str, values: dict) -> None:
         common.publish_unless_shut_down(self, self._pub_verdict, conv.status_array(
-            header, VERDICT_NAME, state, message, values))
+            header, outputs.VERDICT_NAME, state, message, values))
 
     def destroy_node(self) -> None:
         self._worker.shutdown(timeout=30.0)
         super().destroy_node()
-
-
-def verdict_values(verdict: Verdict) -> dict[str, str]:
-    m = verdict.metrics
-    values = {"feasible": str(verdict.feasible),
-              "com_rmse_x": f"{m.com_rmse[0]:.4g}", "com_rmse_y": f"{m.com_rmse[1]:.4g}",
-              "com_rmse_z": f"{m.com_rmse[2]:.4g}",
-              "max_theta_rad": f"{m.max_orientation_error:.4g}",
-              "final_error_m": f"{m.goal_error:.4g}",
-              "final_speed_mps": f"{m.final_speed:.4g}",
-              "final_angular_speed_radps": f"{m.final_angular_speed:.4g}",
-              "final_tilt_rad": f"{m.final_tilt:.4g}",
-              "replay_max_theta_rad": f"{m.replay_max_orientation_error:.4g}"}
-    for check in verdict.checks:
-        values[f"check.{check.name}"] = ("ok: " if check.passed else "FAILED: ") + check.message
-    return values
 
 
 def main(args: Optional[list[str]] = None) -> None:

@@ -1,10 +1,12 @@
 """planner_node: height map + goal (+ odometry) in, plan / forces / paths / markers / status out.
+With --lifecycle it is a managed node (configure, activate, deactivate, cleanup, shutdown).
 
 The node converts messages and schedules work; planning happens in the core, on one worker
 thread, latest request first. See msg_docs/planner_node.md for the topics.
 """
 from __future__ import annotations
 
+import sys
 import traceback
 from dataclasses import dataclass, replace
 from typing import Any, Optional
@@ -17,6 +19,8 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
+
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
 from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError, TerrainError
@@ -94,8 +98,21 @@ class Inputs:
 
 
 class PlannerNode(common.SettingsNode):
+    MANAGED = False  # LifecyclePlannerNode: interfaces made on configure, inputs taken when active
+
     def __init__(self, **kwargs: Any):
         super().__init__(NODE, load_settings, **kwargs)
+        self._worker: Optional[LatestWorker] = None
+        self._recorder: Optional[recording.BagRecorder] = None
+        self._accepting = self._publishing = not self.MANAGED
+        if not self.MANAGED:
+            self._open()
+        else:
+            self.get_logger().info("managed node: unconfigured, waiting for configure "
+                                   "(~/change_state)")
+
+    def _open(self) -> None:
+        """Planner, caches, publishers, subscriptions, worker and recorder (configure)."""
         self._planner = Planner(cache_size=self._settings["cache_size"])
         self._terrains = common.TerrainCache(self._settings["cache_size"])
         self._grid: Optional[conv.HeightGrid] = None
@@ -113,28 +130,48 @@ class PlannerNode(common.SettingsNode):
         self._pubs = {name: self.create_publisher(kinds[name][0], f"~/{name}", kinds[name][1])
                       for name in outputs.ORDER}
         self._pub_status = self.create_publisher(DiagnosticArray, "~/status", common.latched(100))
+        self._subs = []
         # record_dir: every plan's messages, the statuses, accepted maps and goals (and the
         # simulator's verdicts) go into one rosbag2 MCAP bag for this run
         self._recorder = recording.open_recorder(self._settings["record_dir"], NODE)
         if self._recorder is not None:
-            self.create_subscription(DiagnosticArray, self._settings["verdict_topic"],
-                                     lambda m: self._record(self._settings["verdict_topic"], m),
-                                     common.latched(10))
+            self._subs.append(self.create_subscription(
+                DiagnosticArray, self._settings["verdict_topic"],
+                lambda m: self._record(self._settings["verdict_topic"], m), common.latched(10)))
             self.get_logger().info(f"recording to {self._recorder.path}")
-        self._map_topic = common.subscribe_height_map(
+        self._subs.append(common.subscribe_height_map(
             self, self._on_height_map, self._refuse_height_map,
-            lambda: self._settings.trial.formulation.height_map.max_input_bytes).topic_name
-        self._goal_topic = self.create_subscription(PoseStamped, "goal_pose", self._on_goal,
-                                                    10).topic_name
-        self.create_subscription(Odometry, "odom", self._on_odometry, 10)
+            lambda: self._settings.trial.formulation.height_map.max_input_bytes))
+        self._subs.append(self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10))
+        self._subs.append(self.create_subscription(Odometry, "odom", self._on_odometry, 10))
+        self._map_topic, self._goal_topic = self._subs[-3].topic_name, self._subs[-2].topic_name
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])
         self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
                                f"task '{self._settings['default_task']}' (config "
                                f"{resources.config_dir()})")
 
+    def _close(self, timeout: float) -> bool:
+        """Undo _open (cleanup, shutdown): stop the worker, drop interfaces, close the bag;
+        True when the worker ended within `timeout` s."""
+        if self._worker is None:
+            return True
+        finished = self._worker.shutdown(timeout)
+        self._worker = None
+        for sub in self._subs:
+            self.destroy_subscription(sub)
+        for pub in (*self._pubs.values(), self._pub_status):
+            self.destroy_publisher(pub)
+        self._subs, self._pubs = [], {}
+        if self._recorder is not None:
+            self._recorder.close()
+            self._recorder = None
+        return finished
+
     def _apply_settings(self, values: dict[str, Any]) -> None:
         super()._apply_settings(values)
+        if self._worker is None:  # unconfigured: configure builds with these settings
+            return
         # every runtime parameter takes effect: the caches too (the worker may be planning
         # meanwhile: a resize only drops entries, the running solve keeps its own reference)
         self._planner.resize(self._settings["cache_size"])
@@ -142,7 +179,16 @@ class PlannerNode(common.SettingsNode):
         self._worker.max_preemptions = self._settings["max_preemptions"]
 
     def on_duplicate(self, text: str) -> None:
-        self._status("warning", text, input="graph")
+        if self._worker is not None:
+            self._status("warning", text, input="graph")
+
+    def _inactive(self, what: str) -> bool:
+        """True (and a throttled log line) when a managed node is not active: inputs wait."""
+        if self._accepting:
+            return False
+        self.get_logger().warning(f"{what} ignored: the node is not active (lifecycle)",
+                                  throttle_duration_sec=5.0)
+        return True
 
     # -- inputs -------------------------------------------------------------------------------
     def _status(self, state: str, message: str, **values: Any) -> None:
@@ -150,8 +196,8 @@ class PlannerNode(common.SettingsNode):
         self._emit(self._pub_status, conv.status_array(header, outputs.STATUS_NAME, state, message, values))
 
     def _emit(self, publisher: Any, msg: Any) -> None:
-        """Publish (unless shutting down) and record when record_dir is set."""
-        if common.publish_unless_shut_down(self, publisher, msg):
+        """Publish (unless shutting down or inactive) and record when record_dir is set."""
+        if self._publishing and common.publish_unless_shut_down(self, publisher, msg):
             self._record(publisher.topic_name, msg)
 
     def _record(self, topic: str, msg: Any) -> None:
@@ -167,6 +213,8 @@ class PlannerNode(common.SettingsNode):
         """Map policy (msg_docs "Map policy"): an identical map changes nothing; a map that
         changes the terrain under the newest unfinished goal by more than
         height_map.replan_threshold replans that goal on it."""
+        if self._inactive("height map"):
+            return
         settings = self._settings
         stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
         try:
@@ -226,6 +274,8 @@ class PlannerNode(common.SettingsNode):
         return request
 
     def _on_odometry(self, msg: Odometry) -> None:
+        if self._inactive("odometry"):
+            return
         settings = self._settings
         stamp = conv.stamp_key(msg.header.stamp)
         try:
@@ -242,6 +292,8 @@ class PlannerNode(common.SettingsNode):
             self._start, self._odometry_stamp = start, stamp
 
     def _on_goal(self, msg: PoseStamped) -> None:
+        if self._inactive("goal"):
+            return
         settings = self._settings
         self._record(self._goal_topic, msg)
         goal_stamp = "{}.{:09d}".format(*conv.stamp_key(msg.header.stamp))
@@ -415,14 +467,61 @@ class PlannerNode(common.SettingsNode):
         return self._worker
 
     def destroy_node(self) -> None:
-        self._worker.shutdown(timeout=self._settings["solver.max_wall_time"] + 5.0)
-        if self._recorder is not None:
-            self._recorder.close()
+        self._close(timeout=self._settings["solver.max_wall_time"] + 5.0)
         super().destroy_node()
 
 
+class LifecyclePlannerNode(PlannerNode, LifecycleNode):
+    """planner_node as a managed node (``planner_node --lifecycle``), for a lifecycle manager
+    such as Nav2's: unconfigured it has only its parameters and lifecycle services;
+    configure checks the parameters and makes the planner, publishers and subscriptions;
+    activate takes inputs and publishes; deactivate stops the running solve (its final status
+    still goes out), then publishes nothing and ignores inputs; cleanup drops everything made
+    by configure (map, start, caches); shutdown ends it from any state."""
+
+    MANAGED = True
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            self._apply_settings(common.parameter_values(self, NODE))
+            self._open()
+        except HopperPlannerError as error:
+            self.get_logger().error(f"configure failed: {error}")
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._accepting = self._publishing = True
+        self.get_logger().info("active: taking goals, maps and odometry")
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._accepting = False
+        self._worker.cancel("the node was deactivated")
+        self._worker.wait_idle(self._settings["shutdown_timeout"])
+        self._publishing = False
+        self.get_logger().info("inactive: inputs ignored, nothing published")
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._close(self._settings["shutdown_timeout"])
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._accepting = False
+        self._close(self._settings["shutdown_timeout"])
+        return TransitionCallbackReturn.SUCCESS
+
+
+LIFECYCLE_FLAG = "--lifecycle"
+
+
 def main(args: Optional[list[str]] = None) -> None:
-    common.run_node(PlannerNode, args)
+    """``planner_node [--lifecycle] [--ros-args ...]``."""
+    argv = list(sys.argv if args is None else args)
+    managed = LIFECYCLE_FLAG in argv
+    argv = [a for a in argv if a != LIFECYCLE_FLAG]
+    common.run_node(LifecyclePlannerNode if managed else PlannerNode, argv)
 
 
 if __name__ == "__main__":

@@ -96,6 +96,17 @@ class LatestWorker:
                     self._stopped_in_row = self._stopped_in_row + 1 if request.stop.is_set() else 0
                     self._cond.notify_all()
 
+    def cancel(self, why: str) -> None:
+        """Stop the running request (the progress guarantee does not hold against it) and
+        drop the waiting one; the thread stays for later requests (a lifecycle deactivate)."""
+        with self._cond:
+            dropped, self._pending = self._pending, None
+            if self._current is not None and not self._current.stop.is_set():
+                self._current.stopped_by = why
+                self._current.stop.set()
+        if dropped is not None:
+            self._superseded(dropped)
+
     def shutdown(self, timeout: float) -> bool:
         """Stop the running solve, drop waiting work, join; True when the thread ended."""
         with self._cond:

@@ -65,23 +65,26 @@ def test_a_custom_task_file_plans_and_its_plan_reloads(tmp_path):
     assert plan.solver.success and plan.n_knots == 5 * 6 + 1
 
 
-def _readme_accuracy() -> dict[str, tuple[list[float], float]]:
-    """The README's `hopper-plan TASK --validate` table: {task: (CoM RMSE, max theta)}."""
+def _readme_accuracy() -> dict[str, tuple[list[float], float, float]]:
+    """The README's `hopper-plan TASK --validate` table: {task: (CoM RMSE, max theta with the
+    foot torque, max theta with the knot torques replayed)}."""
     text = (ROOT / "README.md").read_text()
-    rows = re.findall(r"^\| (obstacle|gap|somersault) \| \[([^\]]+)\] \| \[[^\]]+\] \| ([0-9.e-]+) \|",
-                      text, flags=re.M)
-    return {name: ([float(v) for v in rmse.split(",")], float(theta)) for name, rmse, theta in rows}
+    rows = re.findall(r"^\| (obstacle|gap|somersault) \| \[([^\]]+)\] \| \[[^\]]+\] \| "
+                      r"([0-9.e-]+) \| ([0-9.e-]+) \|", text, flags=re.M)
+    return {name: ([float(v) for v in rmse.split(",")], float(theta), float(replay))
+            for name, rmse, theta, replay in rows}
 
 
 def test_the_readme_accuracy_table_holds(solved):
     table = _readme_accuracy()
     assert set(table) == {"obstacle", "gap", "somersault"}
-    for name, (rmse, theta) in table.items():
+    for name, (rmse, theta, replay) in table.items():
         task, plan = solved[name]
         metrics = validate(task, plan, task.validation).metrics
         # each number at most what the README says (to its printed digit), or round-off
         assert np.all(metrics.com_rmse <= np.maximum(1.5 * np.asarray(rmse), 1e-10)), (name, metrics.com_rmse)
         assert metrics.max_orientation_error <= max(1.05 * theta, 1e-3), (name, metrics.max_orientation_error)
+        assert metrics.replay_max_orientation_error <= 1.05 * replay, (name, metrics.replay_max_orientation_error)
 
 
 def test_the_papers_impulse_split_plans_with_its_own_torque_impulses(planner):

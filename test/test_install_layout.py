@@ -57,8 +57,8 @@ def test_install_space_has_the_ament_layout(install):
     share = Path(prefix) / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / "hopper_planner").is_file()
     assert (share / "hopper_planner" / "package.xml").is_file()
-    for name in ("defaults.yaml", "planner.yaml", "tasks/obstacle.yaml", "tasks/gap.yaml",
-                 "tasks/somersault.yaml"):
+    for name in ("defaults.yaml", "planner.yaml", "limits.yaml", "hopper.rviz",
+                 "tasks/obstacle.yaml", "tasks/gap.yaml", "tasks/somersault.yaml"):
         assert (share / "hopper_planner" / "config" / name).is_file(), name
     for script in ("planner_node", "simulator_node"):
         assert os.access(Path(prefix) / "lib" / "hopper_planner" / script, os.X_OK)
@@ -87,6 +87,13 @@ def test_installed_planner_node_answers_over_dds(install):
                 end = client.last("plan").points[-1].transforms[0].translation
                 assert abs(end.y - 0.4) < 1e-6 and abs(end.z - 1.1) < 1e-6
             client.destroy_node()
+        # the README's client example, as a user runs it against this node
+        example = subprocess.run([sys.executable, str(ROOT / "examples" / "client.py")],
+                                 env=dict(env, ROS_DOMAIN_ID=str(DOMAIN),
+                                          ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"),
+                                 capture_output=True, text=True, timeout=180)
+        assert example.returncode == 0, example.stdout + example.stderr
+        assert "ends at (0.000, 1.000, 1.400)" in example.stdout  # on the 0.3 m step, + h_b
     finally:
         process.send_signal(signal.SIGINT)
         try:

@@ -81,11 +81,22 @@ class ScenarioClient(Node):
         self.done.set()
 
 
+# what the verdict's numbers mean (msg_docs/simulator_node.md), printed next to them
+MEANINGS = {
+    "max_theta_rad": "eq. (17) orientation error, forces re-integrated with the torque at the foot",
+    "replay_max_theta_rad": "the same with the plan's knot torques replayed linearly "
+                            "(the kind of the paper's Table II)",
+    "final_error_m": "simulated final CoM from the plan's",
+    "dense_com_rmse_m": "~/plan_dense against the re-integration",
+}
+
+
 def _print_status(msg: DiagnosticArray) -> None:
     status = msg.status[0]
     print(f"[{status.name}] {status.message}")
     for kv in status.values:
-        print(f"    {kv.key}: {kv.value}")
+        meaning = MEANINGS.get(kv.key)
+        print(f"    {kv.key}: {kv.value}" + (f"   ({meaning})" if meaning else ""))
 
 
 def main(argv: Optional[list[str]] = None) -> int:

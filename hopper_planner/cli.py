@@ -1,4 +1,5 @@
-"""Command line: ``hopper-plan TASK [--out plan.json] [--validate] [--plot DIR]``,
+"""Command line: ``hopper-plan TASK [--out plan.json] [--validate] [--plot DIR [--format svg]]
+[--animate FILE.gif] [--bag DIR]``,
 ``hopper-plan TASK --export-height-map FILE.npy --resolution R`` and
 ``hopper-validate PLAN.json [--task TASK]``.
 
@@ -147,7 +148,13 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--out", type=Path, help="write the plan as JSON here")
     parser.add_argument("--validate", action="store_true",
                         help="re-integrate the plan and compare with the paper")
-    parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    parser.add_argument("--plot", type=Path, metavar="DIR", help="write the figures to DIR")
+    parser.add_argument("--format", default="png", metavar="FMT[,FMT]",
+                        help="figure formats for --plot: png, svg, pdf, comma-separated "
+                             "(default png)")
+    parser.add_argument("--animate", type=Path, metavar="FILE.gif",
+                        help="write an animation of the maneuver (side view: body, leg, foot, "
+                             "force, terrain)")
     parser.add_argument("--bag", type=Path, metavar="DIR",
                         help="record the plan's messages, as planner_node publishes them (and the "
                              "verdict with --validate), as a rosbag2 MCAP bag in the new folder DIR")
@@ -161,6 +168,14 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
                                      (args.export_height_map, False, "--export-height-map")):
             if path is not None:
                 prepare_output(path, is_dir, option)
+        formats = tuple(f.strip().lower() for f in args.format.split(",") if f.strip())
+        from hopper_planner.figures import FORMATS
+        if not formats or any(f not in FORMATS for f in formats):
+            raise HopperPlannerError(f"--format {args.format}: choose among {', '.join(FORMATS)}")
+        if args.animate is not None:
+            if args.animate.suffix.lower() != ".gif":
+                raise HopperPlannerError(f"--animate {args.animate}: the animation is a .gif file")
+            prepare_output(args.animate, False, "--animate")
         if args.bag is not None:
             if args.bag.exists():
                 raise HopperPlannerError(f"--bag {args.bag}: exists already (a bag is a new folder)")
@@ -191,8 +206,13 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     if args.plot:
         from hopper_planner.figures import write_all
 
-        for path in write_all(task, plan, verdict.simulated, args.plot):
+        for path in write_all(task, plan, verdict.simulated, args.plot, formats):
             print(f"figure {path}")
+    if args.animate is not None:
+        from hopper_planner.figures import animate
+
+        frames = animate(task, plan, args.animate)
+        print(f"animation {args.animate}: {frames} frames")
     if args.bag is not None:
         print(record_bag(args.bag, task, plan, verdict))
     return 0 if verdict is None or verdict.feasible or not args.validate else 1

@@ -51,7 +51,8 @@ def test_hopper_plan_validate_and_plot_write_the_table_and_the_figures(tmp_path)
     assert "validation: FEASIBLE" in result.stdout and "paper" in result.stdout
     written = sorted(figures.glob("*.png"))
     assert [p.name for p in written] == sorted(
-        f"gap_{n}.png" for n in ("snapshots", "com_height", "complementarity", "quaternion"))
+        f"gap_{n}.png" for n in ("snapshots", "com_height", "complementarity", "forces",
+                                 "quaternion"))
     for path in written:
         assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
 
@@ -136,6 +137,11 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_solve(tmp_path):
         assert result.returncode == 2, result.stdout + result.stderr
         assert f"error: {option} {target}: cannot create" in result.stderr
         assert "Traceback" not in result.stderr and "solver" not in result.stdout
+    for args, needle in ((("--plot", tmp_path / "f", "--format", "png,jpeg"), "--format png,jpeg"),
+                         (("--animate", tmp_path / "a.mp4"), "a .gif file")):
+        result = _run("hopper-plan", "obstacle", *args)
+        assert result.returncode == 2 and needle in result.stderr, result.stderr
+        assert "solver" not in result.stdout
     nested = tmp_path / "new" / "deeper" / "plan.json"  # a missing folder is created
     assert _run("hopper-plan", "obstacle", "--out", nested).returncode == 0
     assert load_plan(nested).n_knots == 51

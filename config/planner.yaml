@@ -9,6 +9,8 @@ planner_node:
     shutdown_timeout: 1.0               # s: on SIGINT/SIGTERM/SIGHUP the running solve is stopped and
                                         # the process exits about this soon (a build is abandoned)
     duplicate_check_period: 2.0         # s between checks for another node of this name on the domain
+    log_throttle: 1.0                   # s: refused odometry / maps log at most one line per this (each
+                                        # still gets its status); a 50 Hz flood filled a piped stdout
     record_dir: ""                      # a folder: every plan's messages, statuses, accepted maps, goals and
                                         # verdicts go into a rosbag2 MCAP bag planner_node_<UTC time> in it
     verdict_topic: /simulator_node/verdict  # verdicts recorded with the plans (only with record_dir)

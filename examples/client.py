@@ -44,17 +44,24 @@ def main(timeout: float = 60.0) -> int:
     while goal_pub.get_subscription_count() == 0:  # a goal sent before discovery is lost
         rclpy.spin_once(node, timeout_sec=0.1)
     goal_pub.publish(goal)
+    sent = header.stamp.sec * 10**9 + header.stamp.nanosec
+
+    def answer():  # the latched topic also delivers the plan of an earlier goal: skip it
+        fresh = [m for m in plans if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec > sent]
+        return fresh[-1] if fresh else None
+
     end = node.get_clock().now().nanoseconds + int(timeout * 1e9)
-    while not plans and node.get_clock().now().nanoseconds < end:
+    while answer() is None and node.get_clock().now().nanoseconds < end:
         rclpy.spin_once(node, timeout_sec=0.1)
-    if plans:
-        last = plans[-1].points[-1]
+    plan = answer()
+    if plan is not None:
+        last = plan.points[-1]
         p = last.transforms[0].translation
-        print(f"plan: {len(plans[-1].points)} knots, ends at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) "
+        print(f"plan: {len(plan.points)} knots, ends at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}) "
               f"after {last.time_from_start.sec + last.time_from_start.nanosec * 1e-9:.2f} s")
     node.destroy_node()
     rclpy.shutdown()
-    return 0 if plans else 1
+    return 0 if plan is not None else 1
 
 
 if __name__ == "__main__":

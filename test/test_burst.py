@@ -4,6 +4,7 @@ lets finish), answer every request with a status, and keep serving callbacks thr
 refused-odometry probe sent every 20 ms while it compiles and solves is answered. (How fast they are answered is measured by bench/responsiveness.py,
 not asserted here.)"""
 import subprocess
+import tempfile
 import sys
 import threading
 import time
@@ -21,8 +22,10 @@ BIN = Path(sys.executable).parent
 
 
 def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
+    # the node's console to a file: a pipe nobody reads fills up and blocks the node's logging
+    log = tempfile.TemporaryFile(mode="w+")
     process = subprocess.Popen([str(BIN / "planner_node")], env=node_env(DOMAIN),
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                               stdout=log, stderr=subprocess.STDOUT, text=True)
     try:
         with ros_context(DOMAIN) as context:
             client = Client(context, name="burst_client")
@@ -77,4 +80,5 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
     finally:
         process.terminate()
         process.communicate(timeout=30)
+        log.close()
     assert len(latency) == len(probes)  # every probe was answered during the solves

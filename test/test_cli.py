@@ -111,7 +111,7 @@ def test_hopper_demo_runs_the_main_job(tmp_path):
     result = _run("hopper-demo", cwd=tmp_path, env=env, timeout=600)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert "succeeded" in result.stdout and "FEASIBLE" in result.stdout
-    assert len(list((tmp_path / "out" / "demo").glob("*.png"))) == 4
+    assert len(list((tmp_path / "out" / "demo").glob("*.png"))) == 5  # figures.write_all
 
 
 @pytest.mark.parametrize("command", ["hopper-plan", "hopper-demo", "planner_node",

@@ -58,6 +58,8 @@ DESCRIPTIONS = {
     "plan_topic": "topic of the planner's MultiDOFJointTrajectory",
     "forces_topic": "topic of the planner's contact-force JointTrajectory",
     "plan_info_topic": "topic of the planner's plan info (the robot each plan was made for)",
+    "log_throttle": "s: refused odometry and height maps log at most one line per this period "
+                    "(every refusal still gets its status)",
     "record_dir": "folder for a rosbag2 MCAP bag of everything this node publishes, with the "
                   "accepted maps, goals and verdicts ('' = no recording; set at start-up)",
     "verdict_topic": "the simulator's verdict topic, recorded with the plans when record_dir is set",
@@ -132,7 +134,8 @@ UNITS = {"robot.body_size": "m", "robot.mass": "kg", "robot.inertia": "kg m^2",
          "odometry.max_future": "s", "quaternion_tolerance": "1", "budget": "s",
          "contact_speed": "m/s", "rest_speed": "m/s, rad/s", "crop_margin": "m",
          "plan_info_wait": "s", "spin_period": "s", "shutdown_timeout": "s",
-         "duplicate_check_period": "s", "dense.rate": "Hz"}
+         "duplicate_check_period": "s", "dense.rate": "Hz",
+         "log_throttle": "s"}
 
 
 def extra_defaults(node_name: str) -> dict[str, Any]:

@@ -63,7 +63,7 @@ def load_settings(values: dict[str, Any]) -> Settings:
     for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):
         if not values[name] >= 1:
             raise HopperPlannerError(f"{name}: must be >= 1")
-    for name in ("max_preemptions", "height_map.replan_threshold"):
+    for name in ("max_preemptions", "height_map.replan_threshold", "log_throttle"):
         if not values[name] >= 0:
             raise HopperPlannerError(f"{name}: must be >= 0")
     base = common.task_data(common.base_task_data(values["default_task"]), values,
@@ -205,7 +205,8 @@ class PlannerNode(common.SettingsNode):
             self._recorder.write(topic, msg, self.get_clock().now().nanoseconds)
 
     def _refuse_height_map(self, reason: str, **values: Any) -> None:
-        self.get_logger().warning(f"height map refused: {reason}")
+        self.get_logger().warning(f"height map refused: {reason}",
+                                  throttle_duration_sec=self._settings["log_throttle"])
         self._status("failed", f"height map refused: {reason}; keeping the previous one",
                      input="height_map", **values)
 
@@ -284,7 +285,8 @@ class PlannerNode(common.SettingsNode):
                                   self.get_clock().now().nanoseconds,
                                   settings["odometry.max_future"])
         except conv.MessageError as error:
-            self.get_logger().warning(f"odometry refused: {error}")
+            self.get_logger().warning(f"odometry refused: {error}",
+                                      throttle_duration_sec=settings["log_throttle"])
             self._status("failed", f"odometry refused: {error}; keeping the previous start",
                          input="odom", odom_stamp="{}.{:09d}".format(*stamp))
             return

@@ -68,7 +68,10 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
                 assert all(v in (["preempted"], ["succeeded"]) for k, v in finals.items())
                 succeeded = sum(v == ["succeeded"] for v in finals.values())
                 assert succeeded <= 1 + 50 // 4
-                assert client.count("plan") == succeeded  # each success published once
+                # each success published once (a status may overtake its plan: wait for it)
+                assert wait_for(lambda: client.count("plan") == succeeded, 10.0)
+                time.sleep(0.3)
+                assert client.count("plan") == succeeded
                 end = client.last("plan").points[-1].transforms[0].translation
                 assert end.y == pytest.approx(ys[-1], abs=1e-6)
                 with client.lock:

@@ -8,7 +8,7 @@ import pytest
 from hopper_planner.ros.planner_node import LifecyclePlannerNode, main
 from ros_helpers import Client, ros_context, spinning, wait_for
 
-DOMAIN = 65
+DOMAIN = 72
 TIMEOUT = 90.0
 PLAN = "/planner_node/plan"
 

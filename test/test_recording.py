@@ -12,7 +12,7 @@ from hopper_planner.ros import conversions as conv
 from hopper_planner.ros import recording
 from ros_helpers import Client, flat_grid, ros_context, spinning, wait_for
 
-DOMAIN = 66
+DOMAIN = 73
 TIMEOUT = 90.0
 PLAN_TOPICS = {
     "/planner_node/plan": "trajectory_msgs/msg/MultiDOFJointTrajectory",

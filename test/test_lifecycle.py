@@ -97,7 +97,7 @@ def test_cleanup_drops_the_interfaces_and_shutdown_ends_it(managed):
     node, client, manager = managed
     assert manager.change(Transition.TRANSITION_CLEANUP) and manager.state() == "unconfigured"
     assert wait_for(lambda: client.count_publishers(PLAN) == 0, 10.0)
-    assert node._grid is None or node._worker is None
+    assert not node._configured and node._pubs == {}
     # configure again: a fresh planner
     assert manager.change(Transition.TRANSITION_CONFIGURE) and manager.state() == "inactive"
     assert manager.change(Transition.TRANSITION_INACTIVE_SHUTDOWN)

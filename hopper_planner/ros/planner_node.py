@@ -102,7 +102,8 @@ class PlannerNode(common.SettingsNode):
 
     def __init__(self, **kwargs: Any):
         super().__init__(NODE, load_settings, **kwargs)
-        self._worker: Optional[LatestWorker] = None
+        self._worker: Optional[LatestWorker] = None  # kept (shut down) after _close
+        self._configured = False  # _open done and not undone
         self._recorder: Optional[recording.BagRecorder] = None
         self._accepting = self._publishing = not self.MANAGED
         if not self.MANAGED:
@@ -147,6 +148,7 @@ class PlannerNode(common.SettingsNode):
         self._map_topic, self._goal_topic = self._subs[-3].topic_name, self._subs[-2].topic_name
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])
+        self._configured = True
         self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
                                f"task '{self._settings['default_task']}' (config "
                                f"{resources.config_dir()})")
@@ -154,10 +156,10 @@ class PlannerNode(common.SettingsNode):
     def _close(self, timeout: float) -> bool:
         """Undo _open (cleanup, shutdown): stop the worker, drop interfaces, close the bag;
         True when the worker ended within `timeout` s."""
-        if self._worker is None:
+        if not self._configured:
             return True
+        self._configured = False
         finished = self._worker.shutdown(timeout)
-        self._worker = None
         for sub in self._subs:
             self.destroy_subscription(sub)
         for pub in (*self._pubs.values(), self._pub_status):
@@ -170,7 +172,7 @@ class PlannerNode(common.SettingsNode):
 
     def _apply_settings(self, values: dict[str, Any]) -> None:
         super()._apply_settings(values)
-        if self._worker is None:  # unconfigured: configure builds with these settings
+        if not self._configured:  # unconfigured: configure builds with these settings
             return
         # every runtime parameter takes effect: the caches too (the worker may be planning
         # meanwhile: a resize only drops entries, the running solve keeps its own reference)
@@ -179,7 +181,7 @@ class PlannerNode(common.SettingsNode):
         self._worker.max_preemptions = self._settings["max_preemptions"]
 
     def on_duplicate(self, text: str) -> None:
-        if self._worker is not None:
+        if self._configured:
             self._status("warning", text, input="graph")
 
     def _inactive(self, what: str) -> bool:

@@ -91,26 +91,28 @@ def right_jacobian(phi: np.ndarray) -> np.ndarray:
 
 
 def right_jacobian_inverse(phi: np.ndarray) -> np.ndarray:
-    """J_r(φ)⁻¹ = I + ½ [φ]× + (1/θ² - (1 + cos θ)/(2 θ sin θ)) [φ]×², (3,) -> (3, 3)."""
-    theta = float(np.linalg.norm(phi))
+    """J_r(φ)⁻¹ = I + ½ [φ]× + (1/θ² - (1 + cos θ)/(2 θ sin θ)) [φ]×², (..., 3) -> (..., 3, 3)."""
+    theta = np.linalg.norm(phi, axis=-1)[..., None, None]
+    small = theta < _SMALL_ANGLE
+    t = np.where(small, 1.0, theta)
+    c = np.where(small, 1.0 / 12.0 + theta ** 2 / 720.0,
+                 1.0 / t ** 2 - (1.0 + np.cos(t)) / (2.0 * t * np.sin(t)))
     k = _hat(phi)
-    if theta < _SMALL_ANGLE:
-        c = 1.0 / 12.0 + theta ** 2 / 720.0
-    else:
-        c = 1.0 / theta ** 2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
     return np.eye(3) + 0.5 * k + c * (k @ k)
 
 
-def _quintic(p0, v0, a0, p1, v1, a1, h: float, s: np.ndarray):
-    """The quintic through position, velocity and acceleration at both ends (each (3,)) at
-    s (M,) in [0, h] -> position, velocity, acceleration (M, 3). A cubic or quadratic motion
-    with these ends is reproduced exactly (the interpolant is unique)."""
+def _quintic(p0, v0, a0, p1, v1, a1, h, s: np.ndarray):
+    """The quintic through position, velocity and acceleration at both ends ((3,) or one row
+    per sample, (M, 3)) over a step h (a number or (M,)) at s (M,) in [0, h] -> position,
+    velocity, acceleration (M, 3). A cubic or quadratic motion with these ends is reproduced
+    exactly (the interpolant is unique)."""
+    h = np.broadcast_to(np.asarray(h, float), np.shape(s))[:, None]
     c0, c1, c2 = p0, h * v0, 0.5 * h * h * a0
     big_a, big_b, big_c = p1 - c0 - c1 - c2, h * v1 - c1 - 2.0 * c2, h * h * a1 - 2.0 * c2
     c3 = 10.0 * big_a - 4.0 * big_b + 0.5 * big_c
     c4 = -15.0 * big_a + 7.0 * big_b - big_c
     c5 = 6.0 * big_a - 3.0 * big_b + 0.5 * big_c
-    u = (s / h)[:, None]
+    u = s[:, None] / h
     pos = c0 + u * (c1 + u * (c2 + u * (c3 + u * (c4 + u * c5))))
     vel = (c1 + u * (2 * c2 + u * (3 * c3 + u * (4 * c4 + u * 5 * c5)))) / h
     acc = (2 * c2 + u * (6 * c3 + u * (12 * c4 + u * 20 * c5))) / h ** 2
@@ -127,31 +129,27 @@ def knot_accelerations(plan: Plan, robot: RobotModel) -> tuple[np.ndarray, np.nd
     return plan.force / robot.mass + gravity, (tau - np.cross(w, inertia * w)) / inertia
 
 
-@dataclass(frozen=True)
-class _RotationCurve:
-    """ξ(s) on one interval: the quintic in the rotation vector from 0 to the step
-    Log(q_k⁻¹ q_{k+1}), its end derivatives mapped from the knot rates through J_r."""
+def _rotation_ends(plan: Plan, angular: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per interval (N): the step ξ(h) = Log(q_k⁻¹ q_{k+1}) and ξ'(0), ξ''(0), ξ'(h), ξ''(h),
+    each (N, 3), so that ω = J_r(ξ) ξ' and ω̇ take the knots' values at both ends."""
+    q = plan.quat_wxyz
+    xi_end = Q.log(Q.multiply(Q.conjugate(q[:-1]), q[1:]))
+    inverse = right_jacobian_inverse(xi_end)                           # (N, 3, 3)
+    tangent = np.einsum("nij,nj->ni", inverse, plan.omega_body[1:])
+    # ω̇ = J̇_r ξ' + J_r ξ'' at the end; J̇_r along ξ' by a central difference
+    e = _RATE_STEP
+    jac_dot = (right_jacobian(xi_end + e * tangent) - right_jacobian(xi_end - e * tangent)) / (2 * e)
+    end_accel = np.einsum("nij,nj->ni", inverse,
+                          angular[1:] - np.einsum("nij,nj->ni", jac_dot, tangent))
+    # at s = 0, ξ = 0 and J̇_r ξ' = -½ ξ' × ξ' = 0, so ξ''(0) = ω̇_0
+    return xi_end, plan.omega_body[:-1], angular[:-1], tangent, end_accel
 
-    xi_end: np.ndarray     # (3,)
-    ends: tuple            # (ξ'(0), ξ''(0), ξ'(h), ξ''(h)), each (3,)
-    h: float
 
-    @classmethod
-    def of(cls, q0, q1, w0, w1, dw0, dw1, h: float) -> "_RotationCurve":
-        xi_end = Q.log(Q.multiply(Q.conjugate(q0), q1))
-        inverse = right_jacobian_inverse(xi_end)
-        tangent = inverse @ w1
-        # ω̇ = J̇_r ξ' + J_r ξ'' at the end; J̇_r along ξ' by a central difference
-        e = _RATE_STEP
-        jac_dot = (right_jacobian(xi_end + e * tangent) - right_jacobian(xi_end - e * tangent)) / (2 * e)
-        # at s = 0, ξ = 0 and J̇_r ξ' = -½ ξ' × ξ' = 0, so ξ''(0) = ω̇_0
-        return cls(xi_end, (w0, dw0, tangent, inverse @ (dw1 - jac_dot @ tangent)), h)
-
-    def rate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """ξ(s) (M, 3) and the body rate J_r(ξ) ξ' (M, 3)."""
-        d0, dd0, d1, dd1 = self.ends
-        xi, xi_dot, _ = _quintic(np.zeros(3), d0, dd0, self.xi_end, d1, dd1, self.h, s)
-        return xi, np.einsum("mij,mj->mi", right_jacobian(xi), xi_dot)
+def _body_rate(ends: tuple, k: np.ndarray, h: np.ndarray, s: np.ndarray):
+    """ξ(s) and the body rate J_r(ξ) ξ' (each (M, 3)) of the samples in intervals k (M,)."""
+    xi_end, d0, dd0, d1, dd1 = (e[k] for e in ends)
+    xi, xi_dot, _ = _quintic(np.zeros_like(xi_end), d0, dd0, xi_end, d1, dd1, h, s)
+    return xi, np.einsum("mij,mj->mi", right_jacobian(xi), xi_dot)
 
 
 def sample_times(duration: float, rate: float) -> np.ndarray:
@@ -169,33 +167,25 @@ def sample(plan: Plan, robot: RobotModel, t: np.ndarray) -> DenseMotion:
                                  "dense samples need the discrete Legendre velocities")
     t = np.asarray(t, float)
     accel, angular = knot_accelerations(plan, robot)
-    k_of = np.clip(np.searchsorted(plan.t, t, side="right") - 1, 0, plan.n_knots - 2)
-    m = t.size
-    out = {name: np.zeros((m, 3)) for name in ("com", "velocity", "acceleration", "omega_body",
-                                               "angular_acceleration_body", "foot",
-                                               "foot_velocity", "force")}
-    quat = np.zeros((m, 4))
-    for k in np.unique(k_of):
-        idx = np.flatnonzero(k_of == k)
-        h = float(plan.t[k + 1] - plan.t[k])
-        s = t[idx] - plan.t[k]
-        out["com"][idx], out["velocity"][idx], out["acceleration"][idx] = _quintic(
-            plan.com[k], plan.velocity[k], accel[k], plan.com[k + 1], plan.velocity[k + 1],
-            accel[k + 1], h, s)
-        curve = _RotationCurve.of(plan.quat_wxyz[k], plan.quat_wxyz[k + 1], plan.omega_body[k],
-                                  plan.omega_body[k + 1], angular[k], angular[k + 1], h)
-        xi, rate = curve.rate(s)
-        step = _RATE_STEP * h
-        _, ahead = curve.rate(s + step)
-        _, behind = curve.rate(s - step)
-        quat[idx] = Q.multiply(np.broadcast_to(plan.quat_wxyz[k], (idx.size, 4)), Q.exp(xi))
-        out["omega_body"][idx] = rate
-        out["angular_acceleration_body"][idx] = (ahead - behind) / (2.0 * step)
-        u = (s / h)[:, None]
-        out["foot"][idx] = (1 - u) * plan.foot[k] + u * plan.foot[k + 1]
-        out["foot_velocity"][idx] = (plan.foot[k + 1] - plan.foot[k]) / h
-        out["force"][idx] = (1 - u) * plan.force[k] + u * plan.force[k + 1]
-    return DenseMotion(t=t, quat_wxyz=Q.normalize(quat), **out)
+    k = np.clip(np.searchsorted(plan.t, t, side="right") - 1, 0, plan.n_knots - 2)  # (M,)
+    h = plan.dt[k]
+    s = t - plan.t[k]
+    com, velocity, acceleration = _quintic(plan.com[k], plan.velocity[k], accel[k],
+                                           plan.com[k + 1], plan.velocity[k + 1], accel[k + 1],
+                                           h, s)
+    ends = _rotation_ends(plan, angular)
+    xi, rate = _body_rate(ends, k, h, s)
+    step = _RATE_STEP * h
+    _, ahead = _body_rate(ends, k, h, s + step)
+    _, behind = _body_rate(ends, k, h, s - step)
+    u = (s / h)[:, None]
+    return DenseMotion(
+        t=t, com=com, velocity=velocity, acceleration=acceleration,
+        quat_wxyz=Q.normalize(Q.multiply(plan.quat_wxyz[k], Q.exp(xi))), omega_body=rate,
+        angular_acceleration_body=(ahead - behind) / (2.0 * step[:, None]),
+        foot=(1 - u) * plan.foot[k] + u * plan.foot[k + 1],
+        foot_velocity=(plan.foot[k + 1] - plan.foot[k]) / h[:, None],
+        force=(1 - u) * plan.force[k] + u * plan.force[k + 1])
 
 
 def sample_at_rate(plan: Plan, robot: RobotModel, rate: float) -> DenseMotion:

@@ -35,6 +35,7 @@ from hopper_planner.terrain import Terrain
 from hopper_planner.terrain.height_map import same_grid, terrain_change
 
 NODE = "planner_node"
+ODOM_DEPTH = 100  # odometry subscription queue (msg_docs/planner_node.md)
 
 
 @dataclass
@@ -144,7 +145,10 @@ class PlannerNode(common.SettingsNode):
             self, self._on_height_map, self._refuse_height_map,
             lambda: self._settings.trial.formulation.height_map.max_input_bytes))
         self._subs.append(self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10))
-        self._subs.append(self.create_subscription(Odometry, "odom", self._on_odometry, 10))
+        # odometry comes at the estimator's rate: a queue of ODOM_DEPTH rides out the moments
+        # the worker holds the interpreter (publishing a plan) without dropping messages
+        self._subs.append(self.create_subscription(Odometry, "odom", self._on_odometry,
+                                                   ODOM_DEPTH))
         self._map_topic, self._goal_topic = self._subs[-3].topic_name, self._subs[-2].topic_name
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])

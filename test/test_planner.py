@@ -2,6 +2,8 @@
 
 Residuals are recomputed here from the plan's knot arrays with an independent numpy writing of
 eqs. (2)-(6), (12)-(16) (test/independent.py), not taken from the solver."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -163,3 +165,26 @@ def test_the_gap_is_crossed_by_the_middle_flight_forwards_and_backwards(solved, 
         assert np.all(sign * (feet[:before] - near) <= 1e-6), feet
         assert np.all(sign * (feet[before:] - far) >= -1e-6), feet
         assert max(ind.dynamics_residuals(t, p).values()) <= TOL
+
+
+def test_stance_turns_stay_within_their_bound_and_re_integrate(planner):
+    """A 180 deg yaw turn at rest: the feasibility problem likes to tumble the body in stance
+    (0.3-0.5 rad per interval drifted 0.5 rad in re-integration before the stance bound);
+    every stance interval now turns at most schedule.max_stance_turn_per_interval, and the
+    simulated orientation tracks the plan."""
+    from hopper_planner import resources
+    from hopper_planner.schedule_search import concrete_task
+    from hopper_planner.task import task_from_dict
+    from hopper_planner.validation import validate
+
+    task = task_from_dict(resources.load_yaml(Path(__file__).parents[1] / "bench" / "scenarios"
+                                              / "yaw_180.yaml"), name="yaw_180")
+    plan = planner.plan(task)
+    assert plan.solver.success, plan.solver.message
+    concrete = concrete_task(task, plan)
+    turns = Q.angle_between(plan.quat_wxyz[:-1], plan.quat_wxyz[1:])
+    stance = np.ones(turns.size, bool)
+    stance[list(concrete.phases.flight_intervals)] = False
+    assert turns[stance].max() <= task.schedule.max_stance_turn_per_interval + 1e-6
+    verdict = validate(concrete, plan, concrete.validation)
+    assert "orientation_tracking" not in verdict.failed(), verdict.summary()

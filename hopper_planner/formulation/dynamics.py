@@ -86,7 +86,10 @@ def build(nlp: NlpContext) -> None:
                                        imp.torque_right[k - 1], imp.torque_left[k]),
               0.0, 0.0, k)
 
-    # rotation aliasing (NOTES trap 2): at most max_turn_per_interval per interval
-    bound = math.tan(t.schedule.max_turn_per_interval / 4.0) ** 2
+    # rotation aliasing (NOTES trap 2): at most max_turn_per_interval per interval; stance
+    # intervals turn less (the torque there follows the body: the integrator's error grows fast)
+    stance = set(range(n_int)) - set(nlp.phases.flight_intervals)
     for k, b in enumerate(k_.beta):
-        C.add("turn_per_interval", ca.dot(b, b), -ca.inf, bound, k)
+        turn = (t.schedule.max_stance_turn_per_interval if k in stance
+                else t.schedule.max_turn_per_interval)
+        C.add("turn_per_interval", ca.dot(b, b), -ca.inf, math.tan(turn / 4.0) ** 2, k)

@@ -62,6 +62,11 @@ class Variables:
     def vector(self) -> Any:
         return ca.vertcat(*self.symbols)
 
+    def stripped(self) -> "Variables":
+        """The same layout and bounds without symbols (picklable)."""
+        return Variables([], [a.copy() for a in self.lower], [a.copy() for a in self.upper],
+                         dict(self.blocks), self.size)
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return np.concatenate(self.lower), np.concatenate(self.upper)
 
@@ -98,6 +103,11 @@ class Constraints:
 
     def vector(self) -> Any:
         return ca.vertcat(*self.exprs) if self.exprs else ca.SX(0, 1)
+
+    def stripped(self) -> "Constraints":
+        """The same rows, bounds and names without expressions (picklable)."""
+        return Constraints([], list(self.lower), list(self.upper), list(self.row_group),
+                           list(self.row_knot))
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(self.lower), np.asarray(self.upper)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import time
-from typing import Optional
+from typing import Literal, Optional, Union
 
 import numpy as np
 
@@ -13,6 +13,7 @@ from hopper_planner.formulation.objective import is_feasibility_problem
 from hopper_planner.initial_guess import build_initial_guess
 from hopper_planner.lru import LruCache
 from hopper_planner.plan import Plan, SolverStats
+from hopper_planner.problem_cache import DiskCache
 from hopper_planner.schema import to_dict
 from hopper_planner.solver import STALLED_STATUS, CompiledProblem, StopFlag, TryLimit
 from hopper_planner.errors import SolveError, TaskError
@@ -29,10 +30,15 @@ def _structure_key(task: Task) -> str:
 
 
 class Planner:
-    """Plans tasks, keeping the last few compiled problems (no global state)."""
+    """Plans tasks, keeping the last few compiled problems in memory and, unless `disk_cache`
+    is None, every one on disk (:mod:`hopper_planner.problem_cache`; "config": the configured
+    one). No global state."""
 
-    def __init__(self, cache_size: int = 4):
+    def __init__(self, cache_size: int = 4,
+                 disk_cache: Union[DiskCache, None, Literal["config"]] = "config"):
         self._cache: LruCache[CompiledProblem] = LruCache(cache_size)
+        self.disk_cache = DiskCache.from_config() if disk_cache == "config" else disk_cache
+        self.disk_warning = ""  # why the last entry could not be written, if it could not
 
     @property
     def cache_size(self) -> int:
@@ -42,14 +48,31 @@ class Planner:
         """Keep at most `cache_size` compiled problems from now on (the oldest go first)."""
         self._cache.resize(cache_size)
 
-    def compile(self, task: Task) -> tuple[CompiledProblem, float]:
-        """The compiled problem for this task's structure and the time spent building it."""
+    def compile(self, task: Task) -> tuple[CompiledProblem, float, str]:
+        """The compiled problem for this task's structure, the time spent making it (0 when
+        it was in memory) and where it came from: "memory", "disk" or "built"."""
         key = _structure_key(task)
+        source = ["memory"]
+
+        def make() -> CompiledProblem:
+            form, source[0] = self._formulation(task, key)
+            return CompiledProblem(form, task.solver, stop_when_feasible=(
+                task.solver.stop_at_first_feasible and is_feasibility_problem(task)))
+
         start = time.perf_counter()
-        problem, built = self._cache.get_or_make(key, lambda: CompiledProblem(
-            Formulation(task), task.solver,
-            stop_when_feasible=task.solver.stop_at_first_feasible and is_feasibility_problem(task)))
-        return problem, time.perf_counter() - start if built else 0.0
+        problem, made = self._cache.get_or_make(key, make)
+        return problem, time.perf_counter() - start if made else 0.0, source[0]
+
+    def _formulation(self, task: Task, key: str) -> tuple[Formulation, str]:
+        """Restored from the disk cache when a valid entry is there, else built (and kept)."""
+        if self.disk_cache is not None:
+            found = self.disk_cache.load(key)
+            if found.snapshot is not None:
+                return Formulation.restore(task, found.snapshot), "disk"
+        form = Formulation(task)
+        if self.disk_cache is not None:
+            self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
+        return form, "built"
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None) -> Plan:
         """Solve `task` — choosing its schedule when it says ``auto`` — within
@@ -76,16 +99,17 @@ class Planner:
                       deadline: Optional[float] = None,
                       limit: Optional[TryLimit] = None) -> Plan:
         """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`."""
-        problem, build_time = self.compile(task)
+        problem, build_time, source = self.compile(task)
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         x0 = build_initial_guess(form, task)
         lbx, ubx = form.bounds(task)
         outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline, limit)
-        return extract_plan(form, task, outcome, build_time)
+        return extract_plan(form, task, outcome, build_time, source)
 
 
-def extract_plan(form: Formulation, task: Task, outcome, build_time: float) -> Plan:
+def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
+                 build_source: str = "") -> Plan:
     """Knot arrays from the solution vector, with velocities from the discrete momenta."""
     r = task.robot
     outputs = form.output_function()(outcome.x, form.parameter_values(task))
@@ -122,7 +146,8 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float) -> P
         success=success, status=outcome.status, iterations=outcome.iterations,
         build_time_s=build_time, solve_time_s=outcome.solve_time_s, max_violation=violation,
         worst_constraint=group, worst_knot=knot, n_variables=form.variables.size,
-        n_constraints=form.constraints.size, objective=outcome.objective, message=message)
+        n_constraints=form.constraints.size, objective=outcome.objective, message=message,
+        build_source=build_source)
     contact = np.asarray(form.phases.in_contact(), bool)
     return Plan(task=task.name, t=t, com=com.T, quat_wxyz=quat.T, omega_body=omega,
                 foot=foot.T, force=force.T, contact=contact, solver=stats, velocity=velocity)

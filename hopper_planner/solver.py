@@ -151,7 +151,7 @@ class CompiledProblem:
         self.options = options
         self.stop_when_feasible = stop_when_feasible
         self.callback = _IterationCallback(form.variables.size, form.constraints.size,
-                                           form.parameter_vector().shape[0])
+                                           form.parameters.size)
         ipopt = {
             "tol": options.optimality_tolerance,
             "constr_viol_tol": 0.5 * options.constraint_tolerance,

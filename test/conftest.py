@@ -1,7 +1,18 @@
-"""Shared fixtures: each shipped task is solved once per test session."""
+"""Shared fixtures: each shipped task is solved once per test session.
+
+The session's disk cache of compiled problems (hopper_planner/problem_cache.py) is a fresh
+temporary directory, inherited by the node processes the tests start: a test run neither reads
+nor fills the user's cache."""
 from __future__ import annotations
 
+import os
+import tempfile
+
 import pytest
+
+from hopper_planner.problem_cache import ENV
+
+os.environ[ENV] = tempfile.mkdtemp(prefix="hopper_planner_test_cache_")
 
 from hopper_planner.planner import Planner
 from hopper_planner.task import load_task

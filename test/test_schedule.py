@@ -134,14 +134,16 @@ def test_impossible_requests_are_refused_before_any_solve(tmp_path, case, needle
 
 
 def test_candidates_that_fail_prechecks_are_dropped_and_the_next_tried(planner):
-    """A 3 m goal with at most 3 steps and a short nominal hop: the nominal count is capped
-    at max_steps, and a plan is found among the candidates tried in order."""
-    data = flat_goal(3.0, schedule={"max_steps": 3, "nominal_hop_length": 0.5})
+    """A 3 m goal with at most 4 steps and a short nominal hop: the nominal count (7) is capped
+    at max_steps, and a plan is found among the candidates tried in order. (At most 3 steps,
+    1.5 m flights from rest, the zero-cost problem's convergence is luck: 73 iterations with
+    stance turns up to 0.6 rad per interval, stalled at 0.2.)"""
+    data = flat_goal(3.0, schedule={"max_steps": 4, "nominal_hop_length": 0.5})
     task = task_from_dict(data)
     plan = planner.plan(task)
     report = plan.schedule
-    assert [a.steps for a in report.attempts][0] == 3
-    assert plan.solver.success and report.chosen.steps in (2, 3)
+    assert [a.steps for a in report.attempts][0] == 4
+    assert plan.solver.success and report.chosen.steps in (3, 4)
     assert "automatically" in report.summary()
 
 

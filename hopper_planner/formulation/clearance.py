@@ -93,8 +93,7 @@ def build(nlp: NlpContext) -> None:
         # a sensed map's uncertainty and envelope reach are allowed on top
         # (terrain.landing_allowance); the uncertainty is a parameter: maps of one window share
         # the compiled NLP
-        uncertainty = nlp.params.add("map_uncertainty", 1,
-                                     lambda task: [task.terrain.height_uncertainty()])
+        uncertainty = nlp.params.add("map_uncertainty", 1)
         extra = uncertainty + t.terrain.envelope_reach() * slope
         for j, k in enumerate(knots_at):
             C.add("landing_flatness", ca.vertcat(rise[j], drop[j]) - extra[j], -ca.inf,

@@ -11,31 +11,10 @@ from typing import Any, Callable, Optional
 import casadi as ca
 import numpy as np
 
+from hopper_planner.formulation.parameters import Parameters
 from hopper_planner.nlp import Constraints, Variables
 from hopper_planner.phases import PhaseSchedule
 from hopper_planner.task import Task
-
-
-@dataclass
-class Parameters:
-    """Named NLP parameters p (what may change between solves of one compiled structure) and,
-    for each, how a task fills it."""
-
-    entries: list[tuple[str, ca.SX, Callable[[Task], np.ndarray]]] = field(default_factory=list)
-
-    def add(self, name: str, size: int, read: Callable[[Task], Any]) -> ca.SX:
-        sym = ca.SX.sym(name, size)
-        self.entries.append((name, sym, lambda task: np.asarray(read(task), float).ravel()))
-        return sym
-
-    def vector(self) -> ca.SX:
-        return ca.vertcat(*[sym for _, sym, _ in self.entries]) if self.entries else ca.SX(0, 1)
-
-    def values(self, task: Task) -> np.ndarray:
-        """Numeric p for `task` (a task of the structure these parameters were built for)."""
-        if not self.entries:
-            return np.zeros(0)
-        return np.concatenate([read(task) for _, _, read in self.entries])
 
 
 class Traced:

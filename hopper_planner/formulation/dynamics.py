@@ -56,7 +56,7 @@ def build(nlp: NlpContext) -> None:
         C.add("quaternion_update", update(q[k], q[k + 1], k_.beta[k]), 0.0, 0.0, k)
 
     # (b), eq. (13): m ċ_0 = p⁺_0
-    v0 = nlp.params.add("initial_velocity", 3, lambda task: task.initial.velocity)
+    v0 = nlp.params.add("initial_velocity", 3)
     C.add("translation_initial", v0 - I.translational_momentum_after(
         m, g, c[0], c[1], h[0], imp.force_left[0]) / m, 0.0, 0.0, 0)
     # (a), eq. (12): p⁻_k = p⁺_k
@@ -71,8 +71,7 @@ def build(nlp: NlpContext) -> None:
               0.0, 0.0, k)
 
     # (b), eq. (16): I ω_0 + F⁻_0 = P⁺(α_0, h_0)
-    w0 = inertia * nlp.params.add("initial_angular_velocity", 3,
-                                  lambda task: task.initial.angular_velocity)
+    w0 = inertia * nlp.params.add("initial_angular_velocity", 3)
     C.add("rotation_initial", (w0 + imp.torque_left[0] - I.body_momentum_after(
         inertia, k_.alpha[0], h[0])) / i_max, 0.0, 0.0, 0)
     # (a), eq. (14) corrected: P⁺(α_k) = P⁻(α_{k-1}) + F⁺_{k-1} + F⁻_k

@@ -41,8 +41,8 @@ def declare(nlp: NlpContext) -> KnotVariables:
     flight_foot = V.add("flight_foot", len(ph.flight_set), 3, lo3, hi3)
     limb_velocity = V.add("limb_velocity", len(ph.flight_intervals), 3, -ca.inf, ca.inf)
 
-    c0 = nlp.params.add("initial_com", 3, lambda task: task.initial.com)
-    q0 = nlp.params.add("initial_orientation", 4, lambda task: task.initial.orientation)
+    c0 = nlp.params.add("initial_com", 3)
+    q0 = nlp.params.add("initial_orientation", 4)
     flight_index = {k: i for i, k in enumerate(ph.flight_set)}
     foot = [stance[ph.stance_of_knot[k]] if ph.stance_of_knot[k] is not None
             else flight_foot[flight_index[k]] for k in range(ph.n_knots)]

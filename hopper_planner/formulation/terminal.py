@@ -30,17 +30,16 @@ def build(nlp: NlpContext) -> None:
     goal, r = t.goal, t.robot
     n = nlp.phases.n_intervals
     if goal.orientation is not None:
-        target = nlp.params.add("goal_orientation", 4, nearest_goal_orientation)
+        target = nlp.params.add("goal_orientation", 4)
         orientation_target(nlp, "goal_orientation", n, target)
     if goal.final_velocity is not None:
-        v = nlp.params.add("goal_velocity", 3, lambda task: task.goal.final_velocity)
+        v = nlp.params.add("goal_velocity", 3)
         momentum = I.translational_momentum_before(r.mass, r.gravity, k_.com[n - 1], k_.com[n],
                                                    k_.dt[n - 1], imp.force_right[n - 1])
         C.add("final_velocity", momentum / r.mass - v, 0.0, 0.0, n)
     if goal.final_angular_velocity is not None:
         inertia = r.inertia_diagonal
-        w = nlp.params.add("goal_angular_velocity", 3,
-                           lambda task: task.goal.final_angular_velocity)
+        w = nlp.params.add("goal_angular_velocity", 3)
         momentum = I.body_momentum_before(inertia, k_.alpha[n - 1], k_.dt[n - 1]) \
             + imp.torque_right[n - 1]
         C.add("final_angular_velocity", (momentum - inertia * w) / float(inertia.max()),
@@ -61,13 +60,6 @@ def planned_tilt(task: Task) -> float:
     from hopper_planner.reachability import turn_lag
 
     return max(task.goal.max_tilt - turn_lag(task), task.goal.max_tilt / 2.0)
-
-
-def nearest_goal_orientation(task: Task) -> np.ndarray:
-    """The goal quaternion with the sign that is reached by the shorter turn from the initial
-    orientation: the plan's quaternions keep their sign, so -q would ask for an extra 2π."""
-    q = np.asarray(task.goal.orientation, float)
-    return q if np.dot(q, task.initial.orientation) >= 0.0 else -q
 
 
 def goal_bounds(variables: Variables, task: Task) -> tuple[np.ndarray, np.ndarray]:

@@ -37,6 +37,21 @@ class _Deferred:
     points: ca.SX
     values: ca.SX
 
+    def spec(self) -> "FaceBatch":
+        return FaceBatch(self.kind, self.points.shape[0], self.points.shape[1],
+                         self.values.shape[0])
+
+
+@dataclass(frozen=True)
+class FaceBatch:
+    """The layout of one deferred batch, as plain data (kept by the disk cache): face `kind`,
+    point width `width`, `count` samples M, output size `size` per sample."""
+
+    kind: str
+    width: int
+    count: int
+    size: int
+
 
 class TerrainFaces:
     """The faces the constraint families use; deferred (placeholders) on terrains that
@@ -78,11 +93,11 @@ class TerrainFaces:
         return normal_frame_from_gradient(self.surface_gradient(xy))
 
 
-class _FaceEvaluation(ca.Callback):
+class FaceEvaluation(ca.Callback):
     """P̄ (all sample points, stacked) -> face values, and with order >= 1 their Jacobians,
     with order 2 their Hessians; numpy, one batch per face kind."""
 
-    def __init__(self, name: str, batches: "_Batches", order: int):
+    def __init__(self, name: str, batches: "FaceBatches", order: int):
         ca.Callback.__init__(self)
         self.batches, self.order = batches, order
         self.construct(name, {})
@@ -114,18 +129,17 @@ class _FaceEvaluation(ca.Callback):
         return [ca.DM(v) for v in self.batches.evaluate(np.asarray(arg[0]).ravel(), self.order)]
 
 
-class _Batches:
+class FaceBatches:
     """The deferred samples grouped by face kind (one spline evaluation per kind), with a
     cache of the last evaluation (IPOPT asks for f, g and their derivatives at one iterate)."""
 
-    def __init__(self, terrain: Terrain, calls: list[_Deferred]):
+    def __init__(self, terrain: Terrain, batches: list[FaceBatch]):
         self.terrain = terrain
         # per kind: indices into P̄ and into the value / Jacobian / Hessian outputs
         self.kinds: dict[str, list[list[np.ndarray]]] = {}
         offsets = [0, 0, 0, 0]
-        for call in calls:
-            w, m = call.points.shape
-            o = call.values.shape[0]
+        for call in batches:
+            w, m, o = call.width, call.count, call.size
             sizes = (w * m, o * m, o * w * m, o * w * w * m)
             slots = self.kinds.setdefault(call.kind, [[], [], [], []])
             for i in range(4):
@@ -136,6 +150,10 @@ class _Batches:
         self.n_points = offsets[0]
         self.sizes = tuple(offsets[1:])
         self._cache: dict = {}
+
+    def reset(self) -> None:
+        """Forget the last evaluation (the terrain changed)."""
+        self._cache = {}
 
     def evaluate(self, pbar: np.ndarray, order: int) -> list[np.ndarray]:
         """Values, Jacobians, Hessians (each stacked column-major per sample) at pbar."""
@@ -156,7 +174,7 @@ class _Batches:
         return out[:order + 1]
 
 
-def _surrogates(calls: list[_Deferred]) -> tuple[ca.SX, ca.SX, list[ca.SX], list[ca.SX], ca.SX]:
+def surrogates(calls: list[_Deferred]) -> tuple[ca.SX, ca.SX, list[ca.SX], list[ca.SX], ca.SX]:
     """(placeholders, P̄ symbols, [t, ∇t, ∇²t symbols], [first-order, second-order surrogate],
     points) — all stacked in the order of `calls`."""
     values, pbars, ts, gs, hs, first, second, points = [], [], [], [], [], [], [], []
@@ -187,86 +205,3 @@ def _surrogates(calls: list[_Deferred]) -> tuple[ca.SX, ca.SX, list[ca.SX], list
     cat = ca.vertcat
     return (cat(*values), cat(*pbars), [cat(*ts), cat(*gs), cat(*hs)],
             [cat(*first), cat(*second)], cat(*points))
-
-
-class NlpFunctions:
-    """The NLP as IPOPT sees it: (x, p) -> f, g with exact derivatives.
-
-    Without deferred faces: the SX expressions themselves (CasADi differentiates them). With
-    deferred faces: MX functions around the numpy face evaluation and SX surrogates."""
-
-    def __init__(self, x: ca.SX, p: ca.SX, f: Any, g: ca.SX, faces: TerrainFaces):
-        self.x, self.p = x, p
-        self.f = f if isinstance(f, ca.SX) else ca.SX(f)
-        self.g = g
-        self.faces = faces
-        self.deferred = bool(faces.deferred)
-        if not self.deferred:
-            return
-        batches = _Batches(faces.terrain, faces.deferred)
-        self._batches = batches
-        self._evaluations = [_FaceEvaluation(f"terrain_faces_{k}", batches, k) for k in range(3)]
-        self._placeholders, pbar, (t, dt, ddt), (first, second), points = \
-            _surrogates(faces.deferred)
-        sub = lambda e, by: ca.substitute(e, self._placeholders, by)  # noqa: E731
-        x, p = self.x, self.p
-        lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
-        plain_g = ca.Function("nlp_plain_g", [x, p, t], [sub(self.g, t)])
-        jac = ca.Function("nlp_jac_surrogate", [x, p, pbar, t, dt],
-                          [sub(self.g, t), ca.jacobian(sub(self.g, first), x)])
-        # the paper's zero cost (and costs of forces or limb velocities) holds no terrain
-        cost_on_terrain = ca.depends_on(self.f, self._placeholders)
-        lagrangian = lam_f * sub(self.f, second) + ca.dot(lam_g, sub(self.g, second))
-        hess = ca.Function("nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
-                           [ca.triu(ca.hessian(lagrangian, x)[0])])
-        self._points = ca.Function("sample_points", [x, p], [points])
-        self.X, self.P = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
-        LF, LG = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
-        P_ = self._points(self.X, self.P)
-        t0, = self._evaluations[0].call([P_])
-        t1, dt1 = self._evaluations[1].call([P_])
-        t2, dt2, ddt2 = self._evaluations[2].call([P_])
-        self.G = plain_g(self.X, self.P, t0)
-        if cost_on_terrain:
-            self.F = ca.Function("nlp_plain_f", [x, p, t], [sub(self.f, t)])(self.X, self.P, t0)
-            grad = ca.Function("nlp_grad_surrogate", [x, p, pbar, t, dt],
-                               [sub(self.f, t), ca.gradient(sub(self.f, first), x)])
-            grad_f = grad(self.X, self.P, P_, t1, dt1)
-        else:
-            cost = ca.Function("nlp_cost", [x, p], [self.f, ca.gradient(self.f, x)])
-            self.F, gradient = cost(self.X, self.P)
-            grad_f = [self.F, gradient]
-        self.options = {
-            "jac_g": ca.Function("nlp_jac_g", [self.X, self.P], jac(self.X, self.P, P_, t1, dt1),
-                                 ["x", "p"], ["g", "jac_g_x"]),
-            "grad_f": ca.Function("nlp_grad_f", [self.X, self.P], grad_f,
-                                  ["x", "p"], ["f", "grad_f_x"]),
-            "hess_lag": ca.Function("nlp_hess_l", [self.X, self.P, LF, LG],
-                                    [hess(self.X, self.P, LF, LG, P_, t2, dt2, ddt2)],
-                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-        }
-
-    def use_terrain(self, terrain: Terrain) -> None:
-        """Evaluate the deferred faces on `terrain` from now on (one of the same structure key:
-        the same window, other heights)."""
-        if self.deferred and terrain is not self._batches.terrain:
-            if terrain.structure_key() != self._batches.terrain.structure_key():
-                raise ValueError("a terrain of another structure cannot reuse this NLP")
-            self._batches.terrain = terrain
-            self._batches._cache = {}
-
-    def problem(self) -> tuple[dict, dict]:
-        """(nlp dict for nlpsol, extra nlpsol options)."""
-        if not self.deferred:
-            return {"x": self.x, "p": self.p, "f": self.f, "g": self.g}, {}
-        return ({"x": self.X, "p": self.P, "f": self.F, "g": self.G},
-                dict(self.options, no_nlp_grad=True, calc_lam_p=False))
-
-    def function(self, name: str, outputs: list) -> ca.Function:
-        """(x, p) -> outputs, SX expressions that may hold face placeholders."""
-        if not self.deferred:
-            return ca.Function(name, [self.x, self.p], outputs)
-        inner = ca.Function(name + "_inner", [self.x, self.p, self._placeholders],
-                            [ca.SX(o) if not isinstance(o, ca.SX) else o for o in outputs])
-        values, = self._evaluations[0].call([self._points(self.X, self.P)])
-        return ca.Function(name, [self.X, self.P], inner.call([self.X, self.P, values]))

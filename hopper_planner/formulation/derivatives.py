@@ -1,0 +1,140 @@
+"""The NLP as IPOPT sees it: (x, p) -> f, g with exact first and second derivatives.
+
+Two stages, so that a compiled problem can be kept on disk (:mod:`hopper_planner.problem_cache`):
+
+- :func:`derivative_pieces` differentiates the SX expressions once — CasADi's symbolic
+  Jacobian and Hessian, the slow part of a build — into plain SX Functions, which serialise;
+- :class:`NlpFunctions` assembles the solver's functions from those pieces and, on terrain
+  whose faces are deferred (:mod:`.terrain_faces`), the numpy face evaluation: a Python
+  callback, made again in every process, reading whichever map of the window is in use.
+
+Without deferred faces the pieces are f, g, ∂g/∂x, ∇f and the upper triangle of the Lagrangian
+Hessian. With them, the second-order surrogates of terrain_faces.py stand in for the faces:
+value, gradient and Hessian at P = P̄ equal the faces' own, so IPOPT still sees the exact
+derivatives of the real problem.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+
+from hopper_planner.formulation.terrain_faces import (FaceBatch, FaceBatches, FaceEvaluation,
+                                                      TerrainFaces, surrogates)
+from hopper_planner.terrain.base import Terrain
+
+# input and output names nlpsol expects of its derivative functions
+_JAC_G = (["x", "p"], ["g", "jac_g_x"])
+_GRAD_F = (["x", "p"], ["f", "grad_f_x"])
+_HESS = (["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+
+
+def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
+                      faces: TerrainFaces) -> dict[str, ca.Function]:
+    """SX Functions from which :class:`NlpFunctions` assembles the NLP; `outputs` are the knot
+    quantities a plan is read from (SX, possibly holding face placeholders)."""
+    f = f if isinstance(f, ca.SX) else ca.SX(f)
+    outputs = [o if isinstance(o, ca.SX) else ca.SX(o) for o in outputs]
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
+    if not faces.deferred:
+        lagrangian = lam_f * f + ca.dot(lam_g, g)
+        return {
+            "fg": ca.Function("nlp_fg", [x, p], [f, g]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, ca.jacobian(g, x)], *_JAC_G),
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [f, ca.gradient(f, x)], *_GRAD_F),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
+                                    [ca.triu(ca.hessian(lagrangian, x)[0])], *_HESS),
+            "outputs": ca.Function("outputs", [x, p], outputs),
+        }
+    placeholders, pbar, (t, dt, ddt), (first, second), points = surrogates(faces.deferred)
+    sub = lambda e, by: ca.substitute(e, placeholders, by)  # noqa: E731
+    lagrangian = lam_f * sub(f, second) + ca.dot(lam_g, sub(g, second))
+    out = {
+        "plain_g": ca.Function("nlp_plain_g", [x, p, t], [sub(g, t)]),
+        "jac": ca.Function("nlp_jac_surrogate", [x, p, pbar, t, dt],
+                           [sub(g, t), ca.jacobian(sub(g, first), x)]),
+        "hess": ca.Function("nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
+                            [ca.triu(ca.hessian(lagrangian, x)[0])]),
+        "points": ca.Function("sample_points", [x, p], [points]),
+        "outputs": ca.Function("outputs_inner", [x, p, t], [sub(o, t) for o in outputs]),
+    }
+    # the paper's zero cost (and costs of forces or limb velocities) holds no terrain
+    if ca.depends_on(f, placeholders):
+        out["plain_f"] = ca.Function("nlp_plain_f", [x, p, t], [sub(f, t)])
+        out["grad"] = ca.Function("nlp_grad_surrogate", [x, p, pbar, t, dt],
+                                  [sub(f, t), ca.gradient(sub(f, first), x)])
+    else:
+        out["cost"] = ca.Function("nlp_cost", [x, p], [f, ca.gradient(f, x)])
+    return out
+
+
+def serialise(pieces: dict[str, ca.Function]) -> dict[str, str]:
+    return {name: f.serialize() for name, f in pieces.items()}
+
+
+def deserialise(data: dict[str, str]) -> dict[str, ca.Function]:
+    return {name: ca.Function.deserialize(text) for name, text in data.items()}
+
+
+class NlpFunctions:
+    """f, g and their derivatives as nlpsol takes them (MX functions of x and p), assembled
+    from :func:`derivative_pieces` and, for deferred faces, `batches` evaluated on `terrain`."""
+
+    def __init__(self, pieces: dict[str, ca.Function], batches: list[FaceBatch],
+                 terrain: Terrain):
+        self.pieces = pieces
+        self.batches = list(batches)
+        self.deferred = bool(batches)
+        n_x, n_p = pieces["outputs"].size1_in(0), pieces["outputs"].size1_in(1)
+        X, P = self.X, self.P = ca.MX.sym("x", n_x), ca.MX.sym("p", n_p)
+        if not self.deferred:
+            self.F, self.G = pieces["fg"](X, P)
+            self.options = {name: pieces[name] for name in ("jac_g", "grad_f", "hess_lag")}
+            self._outputs = pieces["outputs"]
+            return
+        n_g = pieces["plain_g"].size1_out(0)
+        LF, LG = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
+        self._faces = FaceBatches(terrain, self.batches)
+        self._evaluations = [FaceEvaluation(f"terrain_faces_{k}", self._faces, k)
+                             for k in range(3)]
+        P_ = pieces["points"](X, P)
+        t0, = self._evaluations[0].call([P_])
+        t1, dt1 = self._evaluations[1].call([P_])
+        t2, dt2, ddt2 = self._evaluations[2].call([P_])
+        self.G = pieces["plain_g"](X, P, t0)
+        if "cost" in pieces:
+            self.F, gradient = pieces["cost"](X, P)
+            grad_f = [self.F, gradient]
+        else:
+            self.F = pieces["plain_f"](X, P, t0)
+            grad_f = pieces["grad"](X, P, P_, t1, dt1)
+        self.options = {
+            "jac_g": ca.Function("nlp_jac_g", [X, P], pieces["jac"](X, P, P_, t1, dt1),
+                                 *_JAC_G),
+            "grad_f": ca.Function("nlp_grad_f", [X, P], grad_f, *_GRAD_F),
+            "hess_lag": ca.Function("nlp_hess_l", [X, P, LF, LG],
+                                    [pieces["hess"](X, P, LF, LG, P_, t2, dt2, ddt2)], *_HESS),
+        }
+        self._outputs = ca.Function("outputs", [X, P], pieces["outputs"].call([X, P, t0]))
+
+    def use_terrain(self, terrain: Terrain) -> None:
+        """Evaluate the deferred faces on `terrain` from now on (one of the same structure key:
+        the same window, other heights)."""
+        if self.deferred and terrain is not self._faces.terrain:
+            if terrain.structure_key() != self._faces.terrain.structure_key():
+                raise ValueError("a terrain of another structure cannot reuse this NLP")
+            self._faces.terrain = terrain
+            self._faces.reset()
+
+    def problem(self) -> tuple[dict, dict]:
+        """(nlp dict for nlpsol, extra nlpsol options)."""
+        return ({"x": self.X, "p": self.P, "f": self.F, "g": self.G},
+                dict(self.options, no_nlp_grad=True, calc_lam_p=False))
+
+    def outputs(self) -> ca.Function:
+        """(x, p) -> the knot quantities of :func:`derivative_pieces`' `outputs`."""
+        return self._outputs
+
+    def constraints(self) -> ca.Function:
+        """(x, p) -> g."""
+        return ca.Function("constraints", [self.X, self.P], [self.G])

@@ -21,7 +21,7 @@ from hopper_planner.schedule_search import search
 from hopper_planner.task import Task
 
 
-def _structure_key(task: Task) -> str:
+def structure_key(task: Task) -> str:
     """What must match for two tasks to share one compiled NLP (all but start and goal)."""
     data = {name: to_dict(getattr(task, name)) for name in
             ("robot", "schedule", "constraints", "cost", "solver", "formulation")}
@@ -51,7 +51,7 @@ class Planner:
     def compile(self, task: Task) -> tuple[CompiledProblem, float, str]:
         """The compiled problem for this task's structure, the time spent making it (0 when
         it was in memory) and where it came from: "memory", "disk" or "built"."""
-        key = _structure_key(task)
+        key = structure_key(task)
         source = ["memory"]
 
         def make() -> CompiledProblem:

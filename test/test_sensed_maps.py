@@ -120,7 +120,7 @@ def test_a_new_map_of_the_same_window_reuses_the_compiled_nlp_and_plans_like_a_c
     second = warm.plan(on(0.5))                 # new heights, same window
     assert first.solver.success and second.solver.success
     assert first.solver.build_time_s > 0.0 and second.solver.build_time_s == 0.0
-    cold = Planner(cache_size=1).plan(on(0.5))
+    cold = Planner(cache_size=1, disk_cache=None).plan(on(0.5))  # truly cold: built
     assert cold.solver.build_time_s > 0.0
     assert second.solver.iterations == cold.solver.iterations
     assert np.allclose(second.com, cold.com, atol=1e-9) and np.allclose(second.foot, cold.foot, atol=1e-9)

@@ -220,6 +220,18 @@ def test_start_state_comes_from_the_latest_odometry(system):
     q = first.rotation
     assert Q.angle_between(np.array([q.w, q.x, q.y, q.z]),
                            Q.from_axis_angle([0, 0, 1], np.pi / 2)) < 1e-9
+    # the plan is stamped with the time of the start state it was planned from, not when it
+    # was published (issue 10); a second goal from the same start gets a distinct stamp
+    plan_stamp = conv.stamp_key(client.last("plan").header.stamp)
+    assert plan_stamp == conv.stamp_key(odom.header.stamp)
+    assert client.states()[-1]["plan_stamp"] == "{}.{:09d}".format(*plan_stamp)
+    start, plans = len(client.states()), client.count("plan")
+    client.send_goal(0.0, 0.8, 0.0)
+    assert wait_for(_finished(client, start), TIMEOUT)
+    assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
+    second = conv.stamp_key(client.last("plan").header.stamp)
+    assert second != plan_stamp and abs((second[0] - plan_stamp[0]) * 1e9
+                                        + second[1] - plan_stamp[1]) < 1e3  # ns, nudged
 
 
 def _levels(client):

@@ -19,6 +19,9 @@ STATUS_NAME = "hopper_planner: plan"
 INFO_NAME = "hopper_planner: plan info"
 VERDICT_NAME = "hopper_planner: simulated plan"
 VERDICT_TOPIC = "/simulator_node/verdict"
+# plans a subscriber pairs by stamp (simulator_node's memory; the planner keeps their stamps
+# distinct over as many)
+PLANS_REMEMBERED = 16
 # the node's publisher of each output (planner_node "~/<name>"), in publication order: what the
 # plan was made for first (the simulator checks its robot), the dense reference before the knots
 ORDER = ("plan_info", "plan_dense", "plan", "contact_forces", "com_path", "foot_path", "markers")

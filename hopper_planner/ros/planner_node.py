@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import sys
 import traceback
+from collections import deque
 from dataclasses import dataclass, replace
 from typing import Any, Optional
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -84,6 +86,8 @@ class Inputs:
     grid_stamp: Optional[str]        # header stamp of that map ("sec.nanosec")
     start: Optional[conv.StartState]
     goal_stamp: str                  # header stamp of the goal pose, echoed in its statuses
+    start_stamp: Optional[tuple[int, int]] = None  # (sec, nanosec) of the odometry start
+    goal_time: tuple[int, int] = (0, 0)            # (sec, nanosec) of the goal pose
 
     def same_request(self, other: "Inputs") -> bool:
         """Whether `other` asks for exactly this plan (same goal, start, map and settings)."""
@@ -123,6 +127,7 @@ class PlannerNode(common.SettingsNode):
         self._odometry_stamp: Optional[tuple[int, int]] = None  # of the start in use
         self._active: Optional[tuple[Request, Inputs]] = None   # the newest request not finished
         self._published: Optional[tuple[Request, Inputs, str]] = None  # last plan: its plan stamp
+        self._recent_plan_ns: deque[int] = deque(maxlen=outputs.PLANS_REMEMBERED)  # stamps given (ns)
         latched = common.latched()
         kinds = {"plan_info": (DiagnosticArray, common.latched(10)),
                  "plan_dense": (MultiDOFJointTrajectory, latched),
@@ -317,7 +322,8 @@ class PlannerNode(common.SettingsNode):
             return
         with self._lock:
             inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start,
-                            goal_stamp)
+                            goal_stamp, self._odometry_stamp if self._start is not None else None,
+                            conv.stamp_key(msg.header.stamp))
             active = self._active
             published = self._published
         if active is not None and not active[0].stop.is_set() and active[1].same_request(inputs):
@@ -459,10 +465,24 @@ class PlannerNode(common.SettingsNode):
         """The status value naming the height map a request plans on (none: default_task)."""
         return {"map_stamp": inputs.grid_stamp} if inputs.grid_stamp is not None else {}
 
+    def plan_stamp(self, inputs: Inputs) -> Time:
+        """The time of the start state the plan was made from: the odometry's stamp, else (the
+        configured start) the goal's, else now — nudged by nanoseconds past the stamp of a recent
+        plan it equals (two goals from one start): the simulator pairs a plan's messages by it."""
+        key = inputs.start_stamp or (inputs.goal_time if inputs.goal_time != (0, 0) else None)
+        ns = (key[0] * 1_000_000_000 + key[1] if key is not None
+              else self.get_clock().now().nanoseconds)
+        with self._lock:
+            while ns in self._recent_plan_ns:
+                ns += 1
+            self._recent_plan_ns.append(ns)
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
     def publish_plan(self, task: Task, plan: Plan, inputs: Inputs):
-        """Publish every output with one stamp and frame, in outputs.ORDER; returns the stamp."""
+        """Publish every output with one stamp and frame, in outputs.ORDER; returns the stamp
+        (:meth:`plan_stamp`)."""
         s = inputs.settings
-        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=s["frame_id"])
+        header = Header(stamp=self.plan_stamp(inputs), frame_id=s["frame_id"])
         messages = outputs.plan_messages(task, plan, header, outputs.OutputOptions.from_values(s.values),
                                          {"goal_stamp": inputs.goal_stamp, **self._map_used(inputs)})
         for name in outputs.ORDER:

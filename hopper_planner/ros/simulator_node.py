@@ -28,7 +28,7 @@ from hopper_planner.simulation import Budget
 from hopper_planner.validation import validate
 
 NODE = "simulator_node"
-KEPT = 16  # plan_info and dense plan messages remembered (by plan stamp) for plans to come
+KEPT = outputs.PLANS_REMEMBERED  # plan_info and dense messages remembered (by plan stamp)
 
 
 @dataclass

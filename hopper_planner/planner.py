@@ -1,6 +1,7 @@
 """plan(task) -> Plan: build (or reuse) the NLP, guess, solve with IPOPT, read the knots out."""
 from __future__ import annotations
 
+import threading
 import time
 from typing import Literal, Optional, Union
 
@@ -39,6 +40,8 @@ class Planner:
         self._cache: LruCache[CompiledProblem] = LruCache(cache_size)
         self.disk_cache = DiskCache.from_config() if disk_cache == "config" else disk_cache
         self.disk_warning = ""  # why the last entry could not be written, if it could not
+        self._pending: list[tuple[str, Formulation]] = []  # built, not yet on disk
+        self._pending_lock = threading.Lock()
 
     @property
     def cache_size(self) -> int:
@@ -70,15 +73,34 @@ class Planner:
             if found.snapshot is not None:
                 return Formulation.restore(task, found.snapshot), "disk"
         form = Formulation(task)
-        if self.disk_cache is not None:
-            self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
+        if self.disk_cache is not None:  # written after the solve (store_pending): 1-2 s
+            with self._pending_lock:
+                self._pending.append((key, form))
         return form, "built"
 
-    def plan(self, task: Task, stop: Optional[StopFlag] = None) -> Plan:
+    def store_pending(self) -> int:
+        """Write the problems built since the last call to the disk cache (serialising them
+        takes about a third of their build); returns how many were written."""
+        with self._pending_lock:
+            pending, self._pending = self._pending, []
+        for key, form in pending:
+            self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
+        return len(pending)
+
+    def plan(self, task: Task, stop: Optional[StopFlag] = None, store: bool = True) -> Plan:
         """Solve `task` — choosing its schedule when it says ``auto`` — within
         ``solver.max_wall_time`` in all. The Plan's ``solver.success`` says whether it may be
         used; ``plan.schedule`` says which schedules were tried and why. Raises TaskError when
-        no candidate schedule passes the prechecks."""
+        no candidate schedule passes the prechecks. Problems built meanwhile go to the disk
+        cache afterwards, outside the time budget — or, with `store` False, at the caller's
+        :meth:`store_pending` (the node: once the plan is out)."""
+        try:
+            return self._plan(task, stop)
+        finally:
+            if store:
+                self.store_pending()
+
+    def _plan(self, task: Task, stop: Optional[StopFlag]) -> Plan:
         plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
             t, stop, deadline, limit), lambda: stop is not None and stop.is_set())
         if plan is None:

@@ -24,6 +24,7 @@ import hashlib
 import os
 import pickle
 import tempfile
+import time
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -37,6 +38,7 @@ from hopper_planner.formulation.assembly import Snapshot
 FORMAT = 1
 ENV = "HOPPER_PLANNER_CACHE_DIR"
 OFF = ("", "off", "none")
+STALE_TEMPORARY_S = 3600.0  # a temporary file this old is no write in progress
 _PACKAGE = Path(__file__).resolve().parent
 # what the NLP is built from: a change to any of these makes every entry stale
 _SOURCES = ("formulation/*.py", "terrain/*.py", "integrators.py", "quaternion.py", "nlp.py",
@@ -143,6 +145,13 @@ class DiskCache:
             pass
 
     def _trim(self) -> None:
+        now = time.time()
+        for path in self.directory.glob("*.tmp"):  # left by a process stopped mid-write
+            try:
+                if now - path.stat().st_mtime > STALE_TEMPORARY_S:
+                    path.unlink()
+            except OSError:
+                pass
         entries = []
         for path in self.directory.glob("*.nlp"):
             try:

@@ -383,6 +383,8 @@ class PlannerNode(common.SettingsNode):
             with self._lock:
                 if self._active is not None and self._active[0] is request:
                     self._active = None
+        if not request.stop.is_set():  # the plan is out: now the disk cache (1-2 s a problem)
+            self._planner.store_pending()
 
     def _solve_request(self, request: Request) -> None:
         inputs: Inputs = request.payload
@@ -398,7 +400,7 @@ class PlannerNode(common.SettingsNode):
             task = self.build_task(inputs)
             goal = ", ".join(f"{v:.3f}" for v in task.goal.com)
             self._status("solving", f"planning to ({goal})", **about)
-            plan = self._planner.plan(task, stop=request.stop)
+            plan = self._planner.plan(task, stop=request.stop, store=False)
         except HopperPlannerError as error:
             if request.stop.is_set():  # preempted before anything was solved
                 self._status("preempted", f"stopped for {request.stopped_by}", **about)
@@ -413,6 +415,7 @@ class PlannerNode(common.SettingsNode):
         stats = plan.solver
         values = {**about, "ipopt_status": stats.status,
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
+                  "build_source": stats.build_source,
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "max_violation": f"{stats.max_violation:.3g}"}
         if plan.schedule is not None:

@@ -19,3 +19,5 @@ schedule:
                                        # build's time and memory grow with them (70 intervals: 1.4 s)
 dense:
   rate: [1.0, 1000.0]                  # Hz of ~/plan_dense (a 3 s plan at 1 kHz: 3001 points)
+replan:
+  max_rate: [0.1, 20.0]                # Hz: replans a second (planner_node checks at 20 Hz)

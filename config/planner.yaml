@@ -34,6 +34,10 @@ planner_node:
       transform: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]  # ... whose pose in frame_id is this static
                                         # transform: x, y, z, qw, qx, qy, qz (there is no TF lookup)
       child_frame_id: base_link         # the body frame the twist must be in ("" = not checked)
+    replan:                             # replanning the latest goal while the robot moves (off: a plan per goal)
+      on_odometry: false                # true: each accepted odometry replans the latest goal from it
+      on_map: false                     # true: each new (not identical) height map replans it on that map
+      max_rate: 2.0                     # Hz: at most this many replans a second; the latest state wins
     dense:
       rate: 100.0                       # Hz: ~/plan_dense samples the plan this often (hopper_planner/dense.py)
     markers:

@@ -1,4 +1,6 @@
 """Planner and simulator nodes in one process with a test client, on their own ROS domain."""
+import time
+
 import numpy as np
 import pytest
 
@@ -460,3 +462,55 @@ def test_a_verdict_that_outruns_the_simulator_budget_says_so(system):
         assert verdict.status[0].message.endswith("cannot validate: budget exceeded (0.0001 s)")
     finally:
         assert simulator.set_parameters([Parameter("budget", value=10.0)])[0].successful
+
+
+def test_replans_follow_odometry_at_a_bounded_rate_the_latest_state_winning(system):
+    """replan.on_odometry: a burst of odometry along the current plan (10 at 50 Hz) replans
+    the latest goal at most replan.max_rate times a second, and the plan that stands is the
+    one from the latest state, stamped with its time; off again, odometry replans nothing."""
+    planner, _, client = system
+    from nav_msgs.msg import Odometry
+    from rclpy.parameter import Parameter
+
+    start, plans = len(client.states()), client.count("plan")
+    client.send_goal(0.0, 0.7, 0.0)
+    assert wait_for(_finished(client, start), TIMEOUT)
+    assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
+    assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
+    along = client.last("plan").points[2].transforms[0]  # a knot about 0.1 s into the plan
+    assert planner.set_parameters([Parameter("replan.on_odometry", value=True),
+                                   Parameter("replan.max_rate", value=2.0)])[0].successful
+    try:
+        start = len(client.states())
+        sent = []
+        for i in range(10):
+            odom = Odometry(header=client.header(), child_frame_id="base_link")
+            odom.pose.pose.position.x = along.translation.x
+            odom.pose.pose.position.y = along.translation.y + 0.001 * i
+            odom.pose.pose.position.z = along.translation.z
+            odom.pose.pose.orientation = along.rotation
+            client.odom_pub.publish(odom)
+            sent.append(odom)
+            time.sleep(0.02)
+        last = conv.stamp_key(sent[-1].header.stamp)
+        assert wait_for(lambda: conv.stamp_key(client.last("plan").header.stamp) == last, TIMEOUT)
+        first = client.last("plan").points[0].transforms[0].translation
+        assert np.allclose([first.x, first.y, first.z], [along.translation.x,
+                           along.translation.y + 0.009, along.translation.z], atol=1e-6)
+        with client.lock:  # the replans' times: at least 1 / max_rate apart
+            times = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                     for m in client.got["status"][start:]
+                     if conv.status_values(m)["state"] == "replanning"]
+        assert times and len(times) < len(sent), times
+        assert np.all(np.diff(times) >= 0.5 - 1e-3), np.diff(times)
+    finally:
+        assert planner.set_parameters([Parameter("replan.on_odometry", value=False)])[0].successful
+    time.sleep(0.5)
+    plans, start = client.count("plan"), len(client.states())
+    odom = Odometry(header=client.header(), child_frame_id="base_link")
+    odom.pose.pose.position = sent[-1].pose.pose.position
+    odom.pose.pose.orientation = along.rotation
+    client.odom_pub.publish(odom)
+    time.sleep(1.0)
+    assert client.count("plan") == plans
+    assert not [s for s in client.states()[start:] if s["state"] == "replanning"]

@@ -65,6 +65,9 @@ DESCRIPTIONS = {
     "verdict_topic": "the simulator's verdict topic, recorded with the plans when record_dir is set",
     "plan_dense_topic": "topic of the planner's dense plan, compared with the re-integrated motion",
     "dense": "~/plan_dense: rate (Hz) at which the plan is sampled between knots",
+    "replan": "replanning the latest goal: on_odometry (from each accepted odometry), on_map "
+              "(on each new height map), at most max_rate (Hz) replans a second, the latest "
+              "input winning",
     "plan_info_wait": "s to wait for a plan's plan info and dense plan; without them the robot "
                       "and the dense plan are not checked",
     "robot_tolerance": "relative difference of robot parameters above which a plan counts as made "
@@ -135,7 +138,7 @@ UNITS = {"robot.body_size": "m", "robot.mass": "kg", "robot.inertia": "kg m^2",
          "odometry.max_future": "s", "quaternion_tolerance": "1", "budget": "s",
          "contact_speed": "m/s", "rest_speed": "m/s, rad/s", "crop_margin": "m",
          "plan_info_wait": "s", "spin_period": "s", "shutdown_timeout": "s",
-         "duplicate_check_period": "s", "dense.rate": "Hz",
+         "duplicate_check_period": "s", "dense.rate": "Hz", "replan.max_rate": "Hz",
          "log_throttle": "s"}
 
 

@@ -384,6 +384,7 @@ def plan_markers(plan: Plan, header: Header, body_size: Sequence[float], snapsho
 
 LEVELS = {"solving": DiagnosticStatus.OK, "succeeded": DiagnosticStatus.OK,
           "accepted": DiagnosticStatus.OK, "ignored": DiagnosticStatus.OK,
+          "replanning": DiagnosticStatus.OK,
           "warning": DiagnosticStatus.WARN,
           "preempted": DiagnosticStatus.WARN, "failed": DiagnosticStatus.ERROR,
           "rejected": DiagnosticStatus.ERROR, "OK": DiagnosticStatus.OK,

@@ -38,6 +38,7 @@ from hopper_planner.terrain.height_map import same_grid, terrain_change
 
 NODE = "planner_node"
 ODOM_DEPTH = 100  # odometry subscription queue (msg_docs/planner_node.md)
+REPLAN_CHECK_PERIOD = 0.05  # s: a due replan starts within this (replan.max_rate is at most 20 Hz)
 
 
 @dataclass
@@ -128,6 +129,9 @@ class PlannerNode(common.SettingsNode):
         self._active: Optional[tuple[Request, Inputs]] = None   # the newest request not finished
         self._published: Optional[tuple[Request, Inputs, str]] = None  # last plan: its plan stamp
         self._recent_plan_ns: deque[int] = deque(maxlen=outputs.PLANS_REMEMBERED)  # stamps given (ns)
+        self._replan_due: Optional[str] = None   # why the latest goal should be replanned
+        self._last_replan_ns: Optional[int] = None
+        self._replan_timer = self.create_timer(REPLAN_CHECK_PERIOD, self._on_replan_timer)
         latched = common.latched()
         kinds = {"plan_info": (DiagnosticArray, common.latched(10)),
                  "plan_dense": (MultiDOFJointTrajectory, latched),
@@ -168,6 +172,7 @@ class PlannerNode(common.SettingsNode):
         if not self._configured:
             return True
         self._configured = False
+        self.destroy_timer(self._replan_timer)
         finished = self._worker.shutdown(timeout)
         for sub in self._subs:
             self.destroy_subscription(sub)
@@ -251,6 +256,9 @@ class PlannerNode(common.SettingsNode):
         self._record(self._map_topic, msg)
         self._status("accepted", text, input="height_map", map_stamp=stamp)
         if active is None:
+            if settings["replan.on_map"]:
+                with self._lock:
+                    self._replan_due = f"height map {stamp}"
             return
         request, inputs = active
         change = self._terrain_change(inputs, grid)
@@ -266,6 +274,34 @@ class PlannerNode(common.SettingsNode):
                                f"{request.id} {what}: replanning")
         self._submit(replace(inputs, grid=grid, grid_stamp=stamp),
                      why=f"the height map changed under it (map {stamp}, {what})")
+
+    def _on_replan_timer(self) -> None:
+        """Replan the latest goal (the running request's, else the last published plan's) from
+        the latest start and map, when a replan is due and replan.max_rate allows: latest
+        wins, since whatever arrived meanwhile is in the node's latest inputs."""
+        if not self._accepting or not self._configured:
+            return
+        settings = self._settings
+        now = self.get_clock().now().nanoseconds
+        with self._lock:
+            why = self._replan_due
+            if why is None or (self._last_replan_ns is not None and
+                               now - self._last_replan_ns < 1e9 / settings["replan.max_rate"]):
+                return
+            self._replan_due = None
+            base = (self._active[1] if self._active is not None
+                    else self._published[1] if self._published is not None else None)
+            if base is None:
+                return  # no goal yet
+            inputs = replace(base, settings=settings, grid=self._grid, grid_stamp=self._grid_stamp,
+                             start=self._start, start_stamp=(self._odometry_stamp
+                                                            if self._start is not None else None))
+            if base.same_request(inputs):
+                return  # nothing it depends on moved
+            self._last_replan_ns = now
+        request = self._submit(inputs, why=f"a replan ({why})")
+        self._status("replanning", f"request {request.id}: the goal of {inputs.goal_stamp} "
+                     f"from {why}", request=request.id, goal_stamp=inputs.goal_stamp)
 
     def _terrain_change(self, inputs: Inputs, grid: conv.HeightGrid) -> float:
         """The largest terrain change (m) between the request's map and `grid` in the window
@@ -303,6 +339,8 @@ class PlannerNode(common.SettingsNode):
             return
         with self._lock:
             self._start, self._odometry_stamp = start, stamp
+            if settings["replan.on_odometry"]:
+                self._replan_due = "odometry {}.{:09d}".format(*stamp)
 
     def _on_goal(self, msg: PoseStamped) -> None:
         if self._inactive("goal"):

@@ -66,6 +66,9 @@ class Plan:
     solver: SolverStats
     velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (N+1, 3), not in JSON
     schedule: Any = None  # ScheduleReport of the search that produced it (JSON: its dictionary)
+    # (structure key, solution vector x) of the NLP it came from: a replan of the same
+    # structure may start from it (Planner.plan's warm_start); not in JSON
+    solution: Optional[tuple[str, np.ndarray]] = field(default=None, repr=False)
 
     @property
     def n_knots(self) -> int:

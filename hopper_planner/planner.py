@@ -51,10 +51,11 @@ class Planner:
         """Keep at most `cache_size` compiled problems from now on (the oldest go first)."""
         self._cache.resize(cache_size)
 
-    def compile(self, task: Task) -> tuple[CompiledProblem, float, str]:
-        """The compiled problem for this task's structure, the time spent making it (0 when
-        it was in memory) and where it came from: "memory", "disk" or "built"."""
-        key = structure_key(task)
+    def compile(self, task: Task, key: Optional[str] = None) -> tuple[CompiledProblem, float, str]:
+        """The compiled problem for this task's structure (`key`, when known), the time spent
+        making it (0 when it was in memory) and where it came from: "memory", "disk" or
+        "built"."""
+        key = key or structure_key(task)
         source = ["memory"]
 
         def make() -> CompiledProblem:
@@ -87,22 +88,29 @@ class Planner:
             self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
         return len(pending)
 
-    def plan(self, task: Task, stop: Optional[StopFlag] = None, store: bool = True) -> Plan:
+    def plan(self, task: Task, stop: Optional[StopFlag] = None, store: bool = True,
+             warm_start: Optional[Plan] = None) -> Plan:
         """Solve `task` — choosing its schedule when it says ``auto`` — within
         ``solver.max_wall_time`` in all. The Plan's ``solver.success`` says whether it may be
         used; ``plan.schedule`` says which schedules were tried and why. Raises TaskError when
         no candidate schedule passes the prechecks. Problems built meanwhile go to the disk
         cache afterwards, outside the time budget — or, with `store` False, at the caller's
-        :meth:`store_pending` (the node: once the plan is out)."""
+        :meth:`store_pending` (the node: once the plan is out).
+
+        `warm_start`: a plan this one replans (the robot moved along it, the map or goal
+        changed a little): a candidate schedule of its structure starts from its solution
+        instead of the task's guess — half the iterations from a state 0.1 s along the
+        paper's plans (bench/latency.py). Other candidates start from the guess."""
         try:
-            return self._plan(task, stop)
+            return self._plan(task, stop, warm_start.solution if warm_start else None)
         finally:
             if store:
                 self.store_pending()
 
-    def _plan(self, task: Task, stop: Optional[StopFlag]) -> Plan:
+    def _plan(self, task: Task, stop: Optional[StopFlag],
+              warm: Optional[tuple[str, np.ndarray]]) -> Plan:
         plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
-            t, stop, deadline, limit), lambda: stop is not None and stop.is_set())
+            t, stop, deadline, limit, warm), lambda: stop is not None and stop.is_set())
         if plan is None:
             refused = [a for a in report.attempts if a.error is not None]
             tried = "; ".join(a.line() for a in report.attempts)
@@ -118,16 +126,23 @@ class Planner:
         return plan
 
     def plan_schedule(self, task: Task, stop: Optional[StopFlag] = None,
-                      deadline: Optional[float] = None,
-                      limit: Optional[TryLimit] = None) -> Plan:
-        """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`."""
-        problem, build_time, source = self.compile(task)
+                      deadline: Optional[float] = None, limit: Optional[TryLimit] = None,
+                      warm: Optional[tuple[str, np.ndarray]] = None) -> Plan:
+        """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`;
+        from `warm`'s solution when it is of this structure (``(key, x)``)."""
+        key = structure_key(task)
+        problem, build_time, source = self.compile(task, key)
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
-        x0 = build_initial_guess(form, task)
         lbx, ubx = form.bounds(task)
+        if warm is not None and warm[0] == key and warm[1].shape == lbx.shape:
+            x0 = np.clip(warm[1], lbx, ubx)  # the new goal's bounds (c) hold from the start
+        else:
+            x0 = build_initial_guess(form, task)
         outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline, limit)
-        return extract_plan(form, task, outcome, build_time, source)
+        plan = extract_plan(form, task, outcome, build_time, source)
+        plan.solution = (key, outcome.x)
+        return plan
 
 
 def extract_plan(form: Formulation, task: Task, outcome, build_time: float,

@@ -104,7 +104,7 @@ class ScheduleOptions:
     dt_min: float = field(metadata=spec(gt=0.0))
     dt_max: float = field(metadata=spec(gt=0.0))
     max_turn_per_interval: float = field(metadata=spec(gt=0.0, le=math.pi))
-    max_stance_turn_per_interval: float = field(metadata=spec(gt=0.0, le=math.pi))
+    max_stance_tilt_per_interval: float = field(metadata=spec(gt=0.0, le=math.pi))
     max_steps: int = field(metadata=spec(ge=1))
     max_knots_per_phase: int = field(metadata=spec(ge=2))
     nominal_knots_per_phase: int = field(metadata=spec(ge=2))

@@ -169,9 +169,10 @@ def test_the_gap_is_crossed_by_the_middle_flight_forwards_and_backwards(solved, 
 
 def test_stance_turns_stay_within_their_bound_and_re_integrate(planner):
     """A 180 deg yaw turn at rest: the feasibility problem likes to tumble the body in stance
-    (0.3-0.5 rad per interval drifted 0.5 rad in re-integration before the stance bound);
-    every stance interval now turns at most schedule.max_stance_turn_per_interval, and the
-    simulated orientation tracks the plan."""
+    (rolling and pitching at 4-5 rad/s, 0.3-0.5 rad per interval: the re-integration drifted
+    0.5 rad before the stance tilt bound); every stance interval's roll and pitch (β about the
+    body x, y axes) now stay within schedule.max_stance_tilt_per_interval, and the simulated
+    orientation tracks the plan."""
     from hopper_planner import resources
     from hopper_planner.schedule_search import concrete_task
     from hopper_planner.task import task_from_dict
@@ -182,9 +183,11 @@ def test_stance_turns_stay_within_their_bound_and_re_integrate(planner):
     plan = planner.plan(task)
     assert plan.solver.success, plan.solver.message
     concrete = concrete_task(task, plan)
-    turns = Q.angle_between(plan.quat_wxyz[:-1], plan.quat_wxyz[1:])
-    stance = np.ones(turns.size, bool)
+    q = plan.quat_wxyz
+    beta = Q.cayley_inverse(Q.multiply(Q.conjugate(q[:-1]), q[1:]))     # (N, 3), body frame
+    stance = np.ones(beta.shape[0], bool)
     stance[list(concrete.phases.flight_intervals)] = False
-    assert turns[stance].max() <= task.schedule.max_stance_turn_per_interval + 1e-6
+    tilt = np.linalg.norm(beta[stance, :2], axis=1)
+    assert tilt.max() <= np.tan(task.schedule.max_stance_tilt_per_interval / 4.0) + 1e-6
     verdict = validate(concrete, plan, concrete.validation)
     assert "orientation_tracking" not in verdict.failed(), verdict.summary()

@@ -85,10 +85,14 @@ def build(nlp: NlpContext) -> None:
                                        imp.torque_right[k - 1], imp.torque_left[k]),
               0.0, 0.0, k)
 
-    # rotation aliasing (NOTES trap 2): at most max_turn_per_interval per interval; stance
-    # intervals turn less (the torque there follows the body: the integrator's error grows fast)
+    # rotation aliasing (NOTES trap 2): at most max_turn_per_interval per interval. In stance
+    # the body's roll and pitch (β about the body x and y axes) turn at most
+    # max_stance_tilt_per_interval: the zero-cost problem otherwise tumbles the body there at
+    # 4-5 rad/s, where the integrator's error grows fast (the torque turns with the body)
+    bound = math.tan(t.schedule.max_turn_per_interval / 4.0) ** 2
+    tilt = math.tan(t.schedule.max_stance_tilt_per_interval / 4.0) ** 2
     stance = set(range(n_int)) - set(nlp.phases.flight_intervals)
     for k, b in enumerate(k_.beta):
-        turn = (t.schedule.max_stance_turn_per_interval if k in stance
-                else t.schedule.max_turn_per_interval)
-        C.add("turn_per_interval", ca.dot(b, b), -ca.inf, math.tan(turn / 4.0) ** 2, k)
+        C.add("turn_per_interval", ca.dot(b, b), -ca.inf, bound, k)
+        if k in stance:
+            C.add("stance_tilt_per_interval", b[0] * b[0] + b[1] * b[1], -ca.inf, tilt, k)

@@ -89,6 +89,7 @@ class Inputs:
     goal_stamp: str                  # header stamp of the goal pose, echoed in its statuses
     start_stamp: Optional[tuple[int, int]] = None  # (sec, nanosec) of the odometry start
     goal_time: tuple[int, int] = (0, 0)            # (sec, nanosec) of the goal pose
+    warm: Optional[Plan] = None      # a replan starts from the plan it replans (same structure)
 
     def same_request(self, other: "Inputs") -> bool:
         """Whether `other` asks for exactly this plan (same goal, start, map and settings)."""
@@ -130,6 +131,7 @@ class PlannerNode(common.SettingsNode):
         self._published: Optional[tuple[Request, Inputs, str]] = None  # last plan: its plan stamp
         self._recent_plan_ns: deque[int] = deque(maxlen=outputs.PLANS_REMEMBERED)  # stamps given (ns)
         self._replan_due: Optional[str] = None   # why the latest goal should be replanned
+        self._last_plan: Optional[Plan] = None   # the latest published (a replan's warm start)
         self._last_replan_ns: Optional[int] = None
         self._replan_timer = self.create_timer(REPLAN_CHECK_PERIOD, self._on_replan_timer)
         latched = common.latched()
@@ -295,7 +297,8 @@ class PlannerNode(common.SettingsNode):
                 return  # no goal yet
             inputs = replace(base, settings=settings, grid=self._grid, grid_stamp=self._grid_stamp,
                              start=self._start, start_stamp=(self._odometry_stamp
-                                                            if self._start is not None else None))
+                                                            if self._start is not None else None),
+                             warm=self._last_plan)
             if base.same_request(inputs):
                 return  # nothing it depends on moved
             self._last_replan_ns = now
@@ -438,7 +441,8 @@ class PlannerNode(common.SettingsNode):
             task = self.build_task(inputs)
             goal = ", ".join(f"{v:.3f}" for v in task.goal.com)
             self._status("solving", f"planning to ({goal})", **about)
-            plan = self._planner.plan(task, stop=request.stop, store=False)
+            plan = self._planner.plan(task, stop=request.stop, store=False,
+                                      warm_start=inputs.warm)
         except HopperPlannerError as error:
             if request.stop.is_set():  # preempted before anything was solved
                 self._status("preempted", f"stopped for {request.stopped_by}", **about)
@@ -479,6 +483,7 @@ class PlannerNode(common.SettingsNode):
         values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
         with self._lock:
             self._published = (request, inputs, values["plan_stamp"])
+            self._last_plan = plan
         values["duration_s"] = f"{plan.t[-1]:.4f}"
         text = f"plan to ({goal}) over {plan.t[-1]:.3f} s{note}"
         self.get_logger().info(f"request {request.id} solved in {stats.solve_time_s:.3f} s "

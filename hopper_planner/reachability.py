@@ -242,15 +242,11 @@ def _flight_turns(task: "Task", steps: int) -> dict[int, float]:
     """For every flight with an orientation target: the rotation it makes, extrapolated from
     its largest target to the whole flight (a target in the middle of a flight that must
     land upright again means about twice that turn over the flight)."""
-    from hopper_planner.phases import PhaseSchedule
-
     nominal = task.schedule.nominal_knots_per_phase
-    schedule = PhaseSchedule(steps, nominal)
     share = {"start": 0.5, "middle": 0.5, "end": 1.0}  # of the flight done by the target
     out: dict[int, float] = {}
     for i, _, knot, turn in required_turns(task, steps, nominal):
         c = task.constraints.orientation[i]
-        flight = schedule.flight_phases[c.flight_phase]
         out[c.flight_phase] = max(out.get(c.flight_phase, 0.0), turn / share[c.at])
     return out
 

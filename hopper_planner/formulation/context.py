@@ -9,7 +9,6 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
 import casadi as ca
-import numpy as np
 
 from hopper_planner.formulation.parameters import Parameters
 from hopper_planner.nlp import Constraints, Variables

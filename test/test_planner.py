@@ -191,3 +191,36 @@ def test_stance_turns_stay_within_their_bound_and_re_integrate(planner):
     assert tilt.max() <= np.tan(task.schedule.max_stance_tilt_per_interval / 4.0) + 1e-6
     verdict = validate(concrete, plan, concrete.validation)
     assert "orientation_tracking" not in verdict.failed(), verdict.summary()
+
+
+def _along(task, plan, seconds: float):
+    """`task` started from `plan`'s state `seconds` into it (the robot moved along it)."""
+    import dataclasses
+
+    from hopper_planner import dense
+
+    m = dense.sample(plan, task.robot, np.array([seconds]))
+    q = m.quat_wxyz[0] / np.linalg.norm(m.quat_wxyz[0])
+    return task.replace(initial=dataclasses.replace(
+        task.initial, com=tuple(m.com[0]), velocity=tuple(m.velocity[0]), orientation=tuple(q),
+        angular_velocity=tuple(m.omega_body[0])))
+
+
+def test_a_replan_from_along_the_plan_starts_from_its_solution(solved, planner):
+    """Warm start (issue 10): from the state 0.1 s along the obstacle plan, the replan that
+    starts from the plan's own solution converges, from the new start, in fewer iterations
+    than one from the task's guess (6 vs 12 measured); a warm start of another structure is
+    not used."""
+    from hopper_planner.schedule_search import concrete_task
+    from hopper_planner.task import with_schedule
+
+    task, plan = solved["obstacle"]
+    moved = _along(concrete_task(task, plan), plan, 0.1)
+    cold = planner.plan(moved)
+    warm = planner.plan(moved, warm_start=plan)
+    assert cold.solver.success and warm.solver.success, warm.solver.message
+    assert np.allclose(warm.com[0], moved.initial.com, atol=1e-12)
+    assert warm.solver.iterations < cold.solver.iterations
+    other = with_schedule(moved, 3, 8)                       # another structure
+    assert planner.plan(other, warm_start=plan).solver.iterations == \
+        planner.plan(other).solver.iterations

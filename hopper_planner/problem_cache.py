@@ -25,6 +25,7 @@ import os
 import pickle
 import tempfile
 import time
+import zlib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -35,7 +36,8 @@ import casadi as ca
 from hopper_planner import resources
 from hopper_planner.formulation.assembly import Snapshot
 
-FORMAT = 1
+FORMAT = 2  # 2: zlib-compressed pickles
+COMPRESSION = 1  # zlib level: a 67 MB entry becomes 8.8 MB (0.45 s to write, 0.24 s to read)
 ENV = "HOPPER_PLANNER_CACHE_DIR"
 OFF = ("", "off", "none")
 STALE_TEMPORARY_S = 3600.0  # a temporary file this old is no write in progress
@@ -110,8 +112,7 @@ class DiskCache:
         header = Header.of(structure)
         path = self.directory / header.file_name()
         try:
-            with open(path, "rb") as stream:
-                stored_header, snapshot = pickle.load(stream)
+            stored_header, snapshot = pickle.loads(zlib.decompress(path.read_bytes()))
         except FileNotFoundError:
             return LoadResult(None, "miss")
         except Exception as error:  # noqa: BLE001 - a corrupt entry of any kind is rebuilt
@@ -131,7 +132,8 @@ class DiskCache:
             self.directory.mkdir(parents=True, exist_ok=True)
             fd, temporary = tempfile.mkstemp(dir=self.directory, suffix=".tmp")
             with os.fdopen(fd, "wb") as stream:
-                pickle.dump((header, snapshot), stream, protocol=pickle.HIGHEST_PROTOCOL)
+                stream.write(zlib.compress(pickle.dumps(
+                    (header, snapshot), protocol=pickle.HIGHEST_PROTOCOL), COMPRESSION))
             os.replace(temporary, self.directory / header.file_name())
         except OSError as error:
             return f"disk cache {self.directory} not written: {error}"

@@ -8,7 +8,8 @@ problems — a directory of this run, empty at its start — persists across the
 is a cold build and the later first goals restore from disk):
 - ``first goal``: the first goal after start, on a new 2 cm ridge map (the obstacle task's
   0.55 m ridge as a PointCloud2);
-- ``second goal, same map``: another goal (0.1 m further) on that map;
+- ``second goal, same map``: another goal (0.1 m further) on that map (the crop window, snapped
+  to height_map.crop_quantum, stays: the same structure);
 - ``new map, same size``: a 0.45 m ridge on the same window, the same goal;
 - ``new map, other size``: a map 0.4 m wider (another window: another structure);
 - ``replan 0.1 s along``: replan.on_odometry on; an Odometry with the current plan's state
@@ -57,6 +58,7 @@ BIN = Path(sys.executable).parent
 TIMEOUT = 120.0
 ALONG = 0.1  # s along the current plan the replan starts from
 Y_RANGE = (-2.2, 1.7)
+GOAL_Y = 0.9  # the obstacle task's goal, beyond the ridge (the start: its initial state)
 
 
 class Client(Node):
@@ -174,11 +176,12 @@ def odometry_along(client: Client, plan: MultiDOFJointTrajectory) -> tuple[Odome
     return odom, conv.stamp_key(odom.header.stamp)
 
 
-def one_process(cache: Path) -> dict[str, dict[str, Any]]:
+def one_process(cache: Path, log: Path) -> dict[str, dict[str, Any]]:
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1",
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", **{ENV: str(cache)})
-    process = subprocess.Popen([str(BIN / "planner_node")], env=env, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.DEVNULL)
+    with open(log, "ab") as sink:  # the node's console, for when a case fails
+        process = subprocess.Popen([str(BIN / "planner_node")], env=env, stdout=sink,
+                                   stderr=subprocess.STDOUT)
     context = Context()
     rclpy.init(context=context, domain_id=DOMAIN)
     client = Client(context)
@@ -187,20 +190,27 @@ def one_process(cache: Path) -> dict[str, dict[str, Any]]:
     spin = common.BackgroundSpin(executor, period=0.02).start()
     out: dict[str, dict[str, Any]] = {}
     try:
-        client.params.wait_for_service(timeout_sec=60.0)  # the node is up
-        time.sleep(1.0)
+        client.params.wait_for_service(timeout_sec=60.0)  # the node is up ...
+        end = time.monotonic() + 30.0                    # ... and hears us
+        while time.monotonic() < end and min(
+                p.get_subscription_count() for p in (client.map_pub, client.goal_pub,
+                                                     client.odom_pub)) == 0:
+            time.sleep(0.05)
+        time.sleep(0.5)
         client.map_pub.publish(conv.grid_to_pointcloud(ridge_map(0.55), client.header()))
         time.sleep(0.5)
-        out["first goal"] = measure(client, lambda: send_goal(client, 0.0))
-        out["second goal, same map"] = measure(client, lambda: send_goal(client, 0.1))
+        out["first goal"] = measure(client, lambda: send_goal(client, GOAL_Y))
+        out["second goal, same map"] = measure(client, lambda: send_goal(client, GOAL_Y + 0.1))
         client.map_pub.publish(conv.grid_to_pointcloud(ridge_map(0.45), client.header()))
-        out["new map, same size"] = measure(client, lambda: send_goal(client, 0.0))
+        out["new map, same size"] = measure(client, lambda: send_goal(client, GOAL_Y))
         client.map_pub.publish(conv.grid_to_pointcloud(ridge_map(0.45, (-0.8, 0.8)),
                                                        client.header()))
-        out["new map, other size"] = measure(client, lambda: send_goal(client, 0.1))
+        out["new map, other size"] = measure(client, lambda: send_goal(client, GOAL_Y + 0.1))
         client.set_bool("replan.on_odometry", True)
         time.sleep(0.3)
         with client.lock:
+            if not client.plans:
+                raise RuntimeError(f"no plan came back; planner_node's console: {log}")
             current = client.plans[-1][1]
 
         def replan() -> tuple:
@@ -241,7 +251,8 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=Path(__file__).with_suffix(".json"))
     args = parser.parse_args()
     cache = Path(tempfile.mkdtemp(prefix="hopper_latency_cache_"))
-    runs = [one_process(cache) for _ in range(args.repeats)]
+    log = cache / "planner_node.log"
+    runs = [one_process(cache, log) for _ in range(args.repeats)]
     cases = list(runs[0])
     table: dict[str, Any] = {}
     # the first process built everything (cold); the later ones restored from disk

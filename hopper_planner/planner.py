@@ -79,14 +79,23 @@ class Planner:
                 self._pending.append((key, form))
         return form, "built"
 
-    def store_pending(self) -> int:
-        """Write the problems built since the last call to the disk cache (serialising them
-        takes about a third of their build); returns how many were written."""
+    def store_pending(self, background: bool = False) -> int:
+        """Write the problems built since the last call to the disk cache (serialising one
+        takes about as long as building it; CasADi and zlib release the interpreter meanwhile)
+        — in a daemon thread with `background` (the node: the next request need not wait);
+        returns how many there were."""
         with self._pending_lock:
             pending, self._pending = self._pending, []
+        if pending and background:
+            threading.Thread(target=self._write, args=(pending,), name="disk-cache-writer",
+                             daemon=True).start()
+        elif pending:
+            self._write(pending)
+        return len(pending)
+
+    def _write(self, pending: list[tuple[str, Formulation]]) -> None:
         for key, form in pending:
             self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
-        return len(pending)
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None, store: bool = True,
              warm_start: Optional[Plan] = None) -> Plan:

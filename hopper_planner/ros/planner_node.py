@@ -424,8 +424,8 @@ class PlannerNode(common.SettingsNode):
             with self._lock:
                 if self._active is not None and self._active[0] is request:
                     self._active = None
-        if not request.stop.is_set():  # the plan is out: now the disk cache (1-2 s a problem)
-            self._planner.store_pending()
+        # the plan is out: now the disk cache, beside the next requests (2-3 s a problem)
+        self._planner.store_pending(background=True)
 
     def _solve_request(self, request: Request) -> None:
         inputs: Inputs = request.payload

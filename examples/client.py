@@ -46,8 +46,11 @@ def main(timeout: float = 60.0) -> int:
     goal_pub.publish(goal)
     sent = header.stamp.sec * 10**9 + header.stamp.nanosec
 
-    def answer():  # the latched topic also delivers the plan of an earlier goal: skip it
-        fresh = [m for m in plans if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec > sent]
+    # a plan is stamped with the time of the start state it was planned from: the latest
+    # odometry's, or (none sent here) this goal's; the latched topic also delivers the plan of
+    # an earlier goal, stamped earlier: skip it
+    def answer():
+        fresh = [m for m in plans if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec >= sent]
         return fresh[-1] if fresh else None
 
     end = node.get_clock().now().nanoseconds + int(timeout * 1e9)

@@ -42,6 +42,10 @@ class Planner:
         self.disk_warning = ""  # why the last entry could not be written, if it could not
         self._pending: list[tuple[str, Formulation]] = []  # built, not yet on disk
         self._pending_lock = threading.Lock()
+        self._wake = threading.Condition(self._pending_lock)
+        self._writes: list[tuple[str, Formulation]] = []   # handed to the writer thread
+        self._writer: Optional[threading.Thread] = None
+        self._busy = False
 
     @property
     def cache_size(self) -> int:
@@ -82,20 +86,51 @@ class Planner:
     def store_pending(self, background: bool = False) -> int:
         """Write the problems built since the last call to the disk cache (serialising one
         takes about as long as building it; CasADi and zlib release the interpreter meanwhile)
-        — in a daemon thread with `background` (the node: the next request need not wait);
-        returns how many there were."""
+        — with `background`, in this planner's one writer thread, made at the first such call
+        and kept (the node: the next request need not wait); returns how many there were."""
         with self._pending_lock:
             pending, self._pending = self._pending, []
-        if pending and background:
-            threading.Thread(target=self._write, args=(pending,), name="disk-cache-writer",
-                             daemon=True).start()
-        elif pending:
-            self._write(pending)
+            if pending and background:
+                self._writes.extend(pending)
+                if self._writer is None:
+                    self._writer = threading.Thread(target=self._write_loop, daemon=True,
+                                                    name="disk-cache-writer")
+                    self._writer.start()
+                self._wake.notify()
+        if pending and not background:
+            for key, form in pending:
+                self._write(key, form)
         return len(pending)
 
-    def _write(self, pending: list[tuple[str, Formulation]]) -> None:
-        for key, form in pending:
-            self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
+    @property
+    def writing(self) -> bool:
+        """Whether the writer thread has entries to write or is writing one."""
+        with self._pending_lock:
+            return bool(self._writes) or self._busy
+
+    def wait_written(self, timeout: float) -> bool:
+        """Wait up to `timeout` s for the writer thread to finish; True when it has (a process
+        should not end with the writer inside CasADi)."""
+        end = time.monotonic() + timeout
+        while self.writing and time.monotonic() < end:
+            time.sleep(0.05)
+        return not self.writing
+
+    def _write_loop(self) -> None:
+        while True:
+            with self._pending_lock:
+                while not self._writes:
+                    self._wake.wait()
+                key, form = self._writes.pop(0)
+                self._busy = True
+            try:
+                self._write(key, form)
+            finally:
+                with self._pending_lock:
+                    self._busy = False
+
+    def _write(self, key: str, form: Formulation) -> None:
+        self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None, store: bool = True,
              warm_start: Optional[Plan] = None) -> Plan:

@@ -176,6 +176,9 @@ class PlannerNode(common.SettingsNode):
         self._configured = False
         self.destroy_timer(self._replan_timer)
         finished = self._worker.shutdown(timeout)
+        # an entry being written to the disk cache is let finish (a process that ends with
+        # the writer inside CasADi may abort in finalisation); run_node does not wait for it
+        finished = self._planner.wait_written(timeout) and finished
         for sub in self._subs:
             self.destroy_subscription(sub)
         for pub in (*self._pubs.values(), self._pub_status):
@@ -539,6 +542,14 @@ class PlannerNode(common.SettingsNode):
     @property
     def worker(self) -> LatestWorker:
         return self._worker
+
+    def stop_worker(self, timeout: float) -> bool:
+        """Also False while a disk-cache entry is being written: the process then leaves
+        without interpreter finalisation meeting the writer inside CasADi (the entry's
+        temporary file is trimmed later)."""
+        finished = super().stop_worker(timeout)
+        planner = getattr(self, "_planner", None)
+        return finished and not (planner is not None and planner.writing)
 
     def destroy_node(self) -> None:
         self._close(timeout=self._settings["solver.max_wall_time"] + 5.0)

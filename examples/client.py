@@ -30,7 +30,7 @@ def step_map(resolution: float = 0.02) -> HeightGrid:
     return HeightGrid(heights=heights, resolution=resolution, origin=(-1.0, -2.0))
 
 
-def main(timeout: float = 60.0) -> int:
+def main(timeout: float = 150.0) -> int:  # a new map: builds and tries take 10-60 s on a slow machine
     rclpy.init()
     node = rclpy.create_node("hopper_client")
     plans: list[MultiDOFJointTrajectory] = []

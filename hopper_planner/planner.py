@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Literal, Optional, Union
+from typing import Callable, Literal, Optional, Union
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import search
 from hopper_planner.task import Task
 
+IDLE_POLL_S = 0.2  # s between checks whether a background write may start
 
 def structure_key(task: Task) -> str:
     """What must match for two tasks to share one compiled NLP (all but start and goal)."""
@@ -46,6 +47,8 @@ class Planner:
         self._writes: list[tuple[str, Formulation]] = []   # handed to the writer thread
         self._writer: Optional[threading.Thread] = None
         self._busy = False
+        # background writes wait while this says the owner is busy (the node: its worker)
+        self.idle: Callable[[], bool] = lambda: True
 
     @property
     def cache_size(self) -> int:
@@ -90,17 +93,23 @@ class Planner:
         and kept (the node: the next request need not wait); returns how many there were."""
         with self._pending_lock:
             pending, self._pending = self._pending, []
-            if pending and background:
+        if pending and background:
+            self.start_writer()
+            with self._pending_lock:
                 self._writes.extend(pending)
-                if self._writer is None:
-                    self._writer = threading.Thread(target=self._write_loop, daemon=True,
-                                                    name="disk-cache-writer")
-                    self._writer.start()
                 self._wake.notify()
         if pending and not background:
             for key, form in pending:
                 self._write(key, form)
         return len(pending)
+
+    def start_writer(self) -> None:
+        """Make the writer thread now (a long-running owner: its thread count stays flat)."""
+        with self._pending_lock:
+            if self._writer is None and self.disk_cache is not None:
+                self._writer = threading.Thread(target=self._write_loop, daemon=True,
+                                                name="disk-cache-writer")
+                self._writer.start()
 
     @property
     def writing(self) -> bool:
@@ -121,6 +130,9 @@ class Planner:
             with self._pending_lock:
                 while not self._writes:
                     self._wake.wait()
+            while not self.idle():  # the owner's solves first: a write takes a core for seconds
+                time.sleep(IDLE_POLL_S)
+            with self._pending_lock:
                 key, form = self._writes.pop(0)
                 self._busy = True
             try:

@@ -163,6 +163,8 @@ class PlannerNode(common.SettingsNode):
         self._map_topic, self._goal_topic = self._subs[-3].topic_name, self._subs[-2].topic_name
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])
+        self._planner.idle = lambda: not self._worker.busy  # disk-cache writes between solves
+        self._planner.start_writer()
         self._configured = True
         self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
                                f"task '{self._settings['default_task']}' (config "

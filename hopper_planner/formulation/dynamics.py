@@ -94,5 +94,5 @@ def build(nlp: NlpContext) -> None:
     stance = set(range(n_int)) - set(nlp.phases.flight_intervals)
     for k, b in enumerate(k_.beta):
         C.add("turn_per_interval", ca.dot(b, b), -ca.inf, bound, k)
-        if k in stance:
+        if k in stance and tilt < bound:  # not as tight as the turn bound: no rows
             C.add("stance_tilt_per_interval", b[0] * b[0] + b[1] * b[1], -ca.inf, tilt, k)

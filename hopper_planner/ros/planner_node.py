@@ -121,7 +121,10 @@ class PlannerNode(common.SettingsNode):
 
     def _open(self) -> None:
         """Planner, caches, publishers, subscriptions, worker and recorder (configure)."""
-        self._planner = Planner(cache_size=self._settings["cache_size"])
+        # compiled problems in memory only: the node's disk-cache writes (beside its solves)
+        # went with failures in a CI run of 2026-12-17 that local runs did not reproduce;
+        # hopper-plan and the Python API keep the disk cache
+        self._planner = Planner(cache_size=self._settings["cache_size"], disk_cache=None)
         self._terrains = common.TerrainCache(self._settings["cache_size"])
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_stamp: Optional[str] = None

@@ -276,11 +276,32 @@ def _republished(client, change):
     """The last plan and forces with a new stamp, after change(plan, forces) edits them."""
     import copy
 
-    plan, forces = copy.deepcopy(client.last("plan")), copy.deepcopy(client.last("forces"))
+    plan, forces = (copy.deepcopy(m) for m in _planners_last(client))
     stamp = client.get_clock().now().to_msg()
     plan.header.stamp = forces.header.stamp = stamp
     change(plan, forces)
-    return plan, forces, conv.stamp_key(stamp)
+    return plan, forces, _mark_republished(client, stamp)
+
+
+def _mark_republished(client, stamp):
+    """The client hears its own republished plans: remember their stamps to skip them."""
+    key = conv.stamp_key(stamp)
+    if not hasattr(client, "republished"):
+        client.republished = set()
+    client.republished.add(key)
+    return key
+
+
+def _planners_last(client):
+    """The last plan and forces the planner published (not one a test republished)."""
+    skip = getattr(client, "republished", set())
+    with client.lock:
+        forces = {conv.stamp_key(m.header.stamp): m for m in client.got["forces"]}
+        for plan in reversed(client.got["plan"]):
+            key = conv.stamp_key(plan.header.stamp)
+            if key not in skip and key in forces:
+                return plan, forces[key]
+    raise AssertionError("no plan from the planner yet")
 
 
 def _verdict_for(client, key):
@@ -320,7 +341,8 @@ def test_plan_dense_is_sampled_at_the_rate_and_agrees_with_the_re_integration(sy
 
     import copy
     stamp = client.get_clock().now().to_msg()
-    shifted, plan2, forces2 = (copy.deepcopy(m) for m in (dense_msg, plan, client.last("forces")))
+    _mark_republished(client, stamp)
+    shifted, plan2, forces2 = (copy.deepcopy(m) for m in (dense_msg, *_planners_last(client)))
     for m in (shifted, plan2, forces2):
         m.header.stamp = stamp
     late = [p for p in shifted.points if conv.seconds(p.time_from_start) + 0.1 < end]
@@ -344,32 +366,43 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
 
     from ros_helpers import latched_publisher
 
-    _, _, client = system
+    from rclpy.parameter import Parameter
+
+    _, simulator, client = system
     assert wait_for(lambda: client.count("plan") > 0 and client.count("forces") > 0, TIMEOUT)
     plan_pub = latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan")
     forces_pub = latched_publisher(client, JointTrajectory, "/planner_node/contact_forces")
+    mu = simulator._settings.trial.robot.friction_coefficient
+    # the verdict must not hinge on this machine's speed: a tumbling re-integration took
+    # 2 s alone and over the 10 s default budget in a loaded CI run
+    budget = simulator.get_parameter("budget").value
+    assert simulator.set_parameters([Parameter("budget", value=120.0)])[0].successful
 
     def outside_the_cone(plan, forces):
         k = int(np.argmax([p.effort[2] for p in forces.points]))
-        forces.points[k].effort[1] += 2.0 * forces.points[k].effort[2]
+        forces.points[k].effort[0] = 0.0
+        forces.points[k].effort[1] = 1.5 * mu * forces.points[k].effort[2]
 
     def wrong_joints(plan, forces):
         plan.joint_names = ["base", "foot"]
 
-    for change, level, needle in ((outside_the_cone, "ERROR", "INFEASIBLE"),
-                                  (wrong_joints, "ERROR", "cannot validate")):
-        plan, forces, key = _republished(client, change)
-        plan_pub.publish(plan)
-        forces_pub.publish(forces)
-        assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT), needle
-        verdict = _verdict_for(client, key)
-        assert needle in verdict.status[0].message
-        assert verdict.status[0].level == DiagnosticStatus.ERROR
-        values = conv.status_values(verdict)
-        assert values["state"] == level
-        if needle == "INFEASIBLE":
-            assert values["feasible"] == "False"
-            assert values["check.friction_cone"].startswith("FAILED")
+    try:
+        for change, level, needle in ((outside_the_cone, "ERROR", "INFEASIBLE"),
+                                      (wrong_joints, "ERROR", "cannot validate")):
+            plan, forces, key = _republished(client, change)
+            plan_pub.publish(plan)
+            forces_pub.publish(forces)
+            assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT), needle
+            verdict = _verdict_for(client, key)
+            assert needle in verdict.status[0].message
+            assert verdict.status[0].level == DiagnosticStatus.ERROR
+            values = conv.status_values(verdict)
+            assert values["state"] == level
+            if needle == "INFEASIBLE":
+                assert values["feasible"] == "False"
+                assert values["check.friction_cone"].startswith("FAILED")
+    finally:
+        assert simulator.set_parameters([Parameter("budget", value=budget)])[0].successful
 
 
 def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
@@ -452,6 +485,7 @@ def test_a_verdict_that_outruns_the_simulator_budget_says_so(system):
     from ros_helpers import latched_publisher
     plan_pub = latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan")
     forces_pub = latched_publisher(client, JointTrajectory, "/planner_node/contact_forces")
+    budget = simulator.get_parameter("budget").value
     assert simulator.set_parameters([Parameter("budget", value=1e-4)])[0].successful
     try:
         plan, forces, key = _republished(client, lambda plan, forces: None)
@@ -461,7 +495,7 @@ def test_a_verdict_that_outruns_the_simulator_budget_says_so(system):
         verdict = _verdict_for(client, key)
         assert verdict.status[0].message.endswith("cannot validate: budget exceeded (0.0001 s)")
     finally:
-        assert simulator.set_parameters([Parameter("budget", value=10.0)])[0].successful
+        assert simulator.set_parameters([Parameter("budget", value=budget)])[0].successful
 
 
 def test_replans_follow_odometry_at_a_bounded_rate_the_latest_state_winning(system):

@@ -15,12 +15,10 @@ the NLP starts with its translational residuals at zero instead of metres per se
 """
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
-from hopper_planner import integrators as I
 from hopper_planner.task import Task
 
 
@@ -41,49 +39,97 @@ def consistent_com(task: Task, sketch: np.ndarray, dt: np.ndarray, feet: np.ndar
     return com, force
 
 
+def _impulse_weights(h: np.ndarray, split: str) -> tuple[np.ndarray, ...]:
+    """Per interval (n,) the weights of F⁻_k = a f_k + b f_{k+1} and F⁺_k = a' f_k + b' f_{k+1}
+    (integrators.force_impulses: eq. (11), or the linear split)."""
+    if split == "paper":
+        return h / 4.0, h / 4.0, h / 4.0, h / 4.0
+    return h / 3.0, h / 6.0, h / 6.0, h / 3.0
+
+
+def translational_system(task: Task, dt: np.ndarray) -> tuple[sparse.csr_matrix, np.ndarray]:
+    """Eqs. (12)-(13) and the goal rows as the affine map A z + r0 of z = (c_1..c_N, f at the
+    contact-set knots), each vector (3,) in turn: A (3R, 3(N+M)) and r0 (3R,) for R vector
+    rows. The three axes do not couple, so A = A₁ ⊗ I₃ with A₁ the one-axis coefficients."""
+    ph, r = task.phases, task.robot
+    n, m, g = ph.n_intervals, r.mass, r.gravity
+    contact = list(ph.contact_set)
+    column = {k: n + i for i, k in enumerate(contact)}  # force columns of A₁ by knot
+    a, b, a2, b2 = _impulse_weights(np.asarray(dt, float), task.formulation.impulse_split)
+    up = np.array([0.0, 0.0, 1.0])
+    rows: list[dict[int, float]] = []
+    consts: list[np.ndarray] = []
+
+    def position(row: dict[int, float], const: np.ndarray, k: int, weight: float) -> np.ndarray:
+        if k == 0:  # c_0 is the initial state, not a variable
+            return const + weight * np.asarray(task.initial.com, float)
+        row[k - 1] = row.get(k - 1, 0.0) + weight
+        return const
+
+    def force(row: dict[int, float], k: int, weight: float) -> None:
+        if k in column:  # no force off the contact set
+            row[column[k]] = row.get(column[k], 0.0) + weight
+
+    def after(row, const, k, sign):  # sign * p⁺_k / m
+        const = position(row, const, k + 1, sign / dt[k])
+        const = position(row, const, k, -sign / dt[k])
+        force(row, k, -sign * a[k] / m)
+        force(row, k + 1, -sign * b[k] / m)
+        return const + sign * dt[k] / 2.0 * g * up
+
+    def before(row, const, k, sign):  # sign * p⁻_k / m
+        const = position(row, const, k, sign / dt[k - 1])
+        const = position(row, const, k - 1, -sign / dt[k - 1])
+        force(row, k - 1, sign * a2[k - 1] / m)
+        force(row, k, sign * b2[k - 1] / m)
+        return const - sign * dt[k - 1] / 2.0 * g * up
+
+    row: dict[int, float] = {}  # eq. (13): v_0 - p⁺_0 / m
+    consts.append(after(row, np.asarray(task.initial.velocity, float), 0, -1.0))
+    rows.append(row)
+    for k in range(1, n):  # eq. (12): (p⁻_k - p⁺_k) / m
+        row = {}
+        const = before(row, np.zeros(3), k, 1.0)
+        consts.append(after(row, const, k, -1.0))
+        rows.append(row)
+    row = {}
+    consts.append(position(row, -np.asarray(task.goal.com, float), n, 1.0))
+    rows.append(row)
+    if task.goal.final_velocity is not None:
+        row = {}
+        consts.append(before(row, -np.asarray(task.goal.final_velocity, float), n, 1.0))
+        rows.append(row)
+    if task.goal.rest:  # f_N = m g e_z
+        row = {}
+        force(row, n, 1.0 / r.weight)
+        consts.append(-up)
+        rows.append(row)
+    i = [j for j, row in enumerate(rows) for _ in row]
+    cols = [c for row in rows for c in row]
+    vals = [v for row in rows for v in row.values()]
+    one_axis = sparse.csr_matrix((vals, (i, cols)), shape=(len(rows), n + len(contact)))
+    return sparse.kron(one_axis, sparse.identity(3), format="csr"), np.concatenate(consts)
+
+
 def _solve(task: Task, sketch: np.ndarray, dt: np.ndarray, force_weight: float,
            legs) -> tuple[np.ndarray, np.ndarray]:
     ph, r = task.phases, task.robot
     n = ph.n_intervals
     contact = list(ph.contact_set)
-    c_sym = ca.SX.sym("c", 3, n)
-    f_sym = ca.SX.sym("f", 3, len(contact))
-    c = [ca.DM(task.initial.com)] + [c_sym[:, k] for k in range(n)]
-    index = {k: i for i, k in enumerate(contact)}
-    f = [f_sym[:, index[k]] if k in index else ca.DM.zeros(3, 1) for k in range(n + 1)]
-    split = task.formulation.impulse_split
-    left, right = zip(*[I.force_impulses(f[k], f[k + 1], dt[k], split) for k in range(n)])
-    m, g = r.mass, r.gravity
-    rows = [ca.DM(task.initial.velocity) - I.translational_momentum_after(
-        m, g, c[0], c[1], dt[0], left[0]) / m]
-    for k in range(1, n):  # eq. (12)
-        rows.append((I.translational_momentum_before(m, g, c[k - 1], c[k], dt[k - 1], right[k - 1])
-                     - I.translational_momentum_after(m, g, c[k], c[k + 1], dt[k], left[k])) / m)
-    rows.append(c[n] - ca.DM(task.goal.com))
-    if task.goal.final_velocity is not None:
-        rows.append(I.translational_momentum_before(m, g, c[n - 1], c[n], dt[n - 1], right[n - 1]) / m
-                    - ca.DM(task.goal.final_velocity))
-    if task.goal.rest:
-        rows.append(f[n] / r.weight - ca.DM([0.0, 0.0, 1.0]))
-    z = ca.veccat(c_sym, f_sym)
-    residual = ca.vertcat(*rows)
+    a, r0 = translational_system(task, dt)
+    b = -r0
     # objective 1/2 zᵀ H z - zᵀ h: positions to the sketch, forces (in m g) to the weight and,
     # given legs, their component across the leg to zero (heavily: no torque)
-    blocks, targets = [sparse.identity(3 * n)], [sketch[1:].ravel()]
+    blocks = [sparse.identity(3 * n)]
     for k in contact:
         across = np.zeros((3, 3)) if legs is None else np.eye(3) - np.outer(legs[k], legs[k])
         blocks.append((force_weight * np.eye(3) + 100.0 * force_weight * across) / r.weight ** 2)
-        targets.append(np.linalg.solve(blocks[-1], force_weight * np.array([0, 0, 1.0]) / r.weight)
-                       if legs is None else None)
     h_mat = sparse.block_diag(blocks, format="csc")
-    h_vec = np.concatenate([targets[0]] + [force_weight * np.array([0.0, 0.0, 1.0]) / r.weight
-                                           for _ in contact])
-    jacobian = ca.Function("jacobian", [z], [ca.jacobian(residual, z), residual])
-    a_dm, r0 = jacobian(np.zeros(z.shape[0]))
-    a = sparse.csc_matrix(a_dm.sparse())
-    b = -np.asarray(r0).ravel()
+    h_vec = np.concatenate([sketch[1:].ravel()] + [force_weight * np.array([0.0, 0.0, 1.0])
+                                                   / r.weight for _ in contact])
     kkt = sparse.bmat([[h_mat, a.T], [a, None]], format="csc")
-    solution = spsolve(kkt, np.concatenate([h_vec, b]))[:z.shape[0]]
+    size = a.shape[1]
+    solution = spsolve(kkt, np.concatenate([h_vec, b]))[:size]
     if not np.all(np.isfinite(solution)):
         return sketch, np.zeros_like(sketch)
     com = np.vstack([task.initial.com, solution[:3 * n].reshape(n, 3)])

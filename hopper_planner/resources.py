@@ -6,6 +6,8 @@ editable install; ``share/hopper_planner/config`` in any parent prefix of the in
 """
 from __future__ import annotations
 
+import copy
+import functools
 import os
 import sys
 from pathlib import Path
@@ -15,6 +17,7 @@ import yaml
 
 PACKAGE = "hopper_planner"
 _SHARE = Path("share") / PACKAGE / "config"
+_PARSED_KEPT = 32  # parsed files remembered (defaults, limits, a few task files)
 
 
 def config_dir() -> Path:
@@ -33,9 +36,17 @@ def config_dir() -> Path:
 
 
 def load_yaml(path: Path) -> Any:
-    """Parse one YAML file (safe loader)."""
+    """Parse one YAML file (safe loader). A file parsed before and unchanged since (same
+    modification time and size) is not parsed again: every goal a node plans merges the
+    defaults, and parsing them took 50 ms. The caller gets its own copy to change."""
+    info = os.stat(path)
+    return copy.deepcopy(_parse(str(Path(path).resolve()), info.st_mtime_ns, info.st_size))
+
+
+@functools.lru_cache(maxsize=_PARSED_KEPT)
+def _parse(path: str, mtime_ns: int, size: int) -> Any:
     with open(path, "r", encoding="utf-8") as stream:
-        return yaml.safe_load(stream)
+        return yaml.safe_load(stream)  # the pure loader: its errors quote the line
 
 
 def defaults() -> dict[str, Any]:

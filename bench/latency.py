@@ -3,9 +3,10 @@ process, this client over DDS (its own ROS domain). Not a test: prints a table, 
 
     .venv/bin/python bench/latency.py [--repeats 3] [--json bench/latency.json]
 
-Cases, each repeated (a fresh planner_node process per repeat; the disk cache of compiled
-problems — a directory of this run, empty at its start — persists across them, so repeat 1
-is a cold build and the later first goals restore from disk):
+Cases, each repeated (a fresh planner_node process per repeat; planner_node keeps compiled
+problems in memory only — docs/formulation.md "Disk cache" — so each process's first goal is
+a cold build; the environment still points the disk cache at a directory of this run, empty
+at its start, so a node that used it again would show "disk" builds after repeat 1):
 - ``first goal``: the first goal after start, on a new 2 cm ridge map (the obstacle task's
   0.55 m ridge as a PointCloud2);
 - ``second goal, same map``: another goal (0.1 m further) on that map (the crop window, snapped
@@ -255,11 +256,11 @@ def main() -> None:
     runs = [one_process(cache, log) for _ in range(args.repeats)]
     cases = list(runs[0])
     table: dict[str, Any] = {}
-    # the first process built everything (cold); the later ones restored from disk
-    table["first goal, cold build (process 1)"] = summarise([runs[0]["first goal"]])
+    # process 1 apart: with a disk cache, the later processes would restore from it
+    table["first goal, process 1"] = summarise([runs[0]["first goal"]])
     for case in cases:
         later = [r[case] for r in runs[1:]] if len(runs) > 1 else [runs[0][case]]
-        table[case + (", disk cache warm" if len(runs) > 1 else "")] = summarise(later)
+        table[case + (", processes 2+" if len(runs) > 1 else "")] = summarise(later)
     print(f"{'case':44s} {'ok':>5s} {'median s':>9s} {'max s':>7s} {'build s':>8s} "
           f"{'solve s':>8s} {'iter':>5s}  source")
     for name, row in table.items():

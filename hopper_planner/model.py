@@ -74,3 +74,18 @@ class RobotModel:
         """The 8 corners of the body cuboid in the body frame, shape (8, 3)."""
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
         return signs * self.body_half_extents
+
+    def body_surface_points(self, n: int) -> np.ndarray:
+        """Points on the body cuboid's surface (body frame), an n x n grid per face without
+        repeats along shared edges, shape (P, 3)."""
+        u = np.linspace(-1.0, 1.0, n)
+        a, b = np.meshgrid(u, u)
+        points = []
+        for axis in range(3):
+            others = [i for i in range(3) if i != axis]
+            for sign in (-1.0, 1.0):
+                p = np.zeros((a.size, 3))
+                p[:, axis] = sign
+                p[:, others[0]], p[:, others[1]] = a.ravel(), b.ravel()
+                points.append(p * self.body_half_extents)
+        return np.unique(np.concatenate(points), axis=0)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Callable, Literal, Optional, Union
+from typing import Literal, Optional, Union
 
 import numpy as np
 
@@ -21,7 +21,6 @@ from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import search
 from hopper_planner.task import Task
 
-IDLE_POLL_S = 0.2  # s between checks whether a background write may start
 
 def structure_key(task: Task) -> str:
     """What must match for two tasks to share one compiled NLP (all but start and goal)."""
@@ -43,12 +42,6 @@ class Planner:
         self.disk_warning = ""  # why the last entry could not be written, if it could not
         self._pending: list[tuple[str, Formulation]] = []  # built, not yet on disk
         self._pending_lock = threading.Lock()
-        self._wake = threading.Condition(self._pending_lock)
-        self._writes: list[tuple[str, Formulation]] = []   # handed to the writer thread
-        self._writer: Optional[threading.Thread] = None
-        self._busy = False
-        # background writes wait while this says the owner is busy (the node: its worker)
-        self.idle: Callable[[], bool] = lambda: True
 
     @property
     def cache_size(self) -> int:
@@ -86,60 +79,14 @@ class Planner:
                 self._pending.append((key, form))
         return form, "built"
 
-    def store_pending(self, background: bool = False) -> int:
+    def store_pending(self) -> int:
         """Write the problems built since the last call to the disk cache (serialising one
-        takes about as long as building it; CasADi and zlib release the interpreter meanwhile)
-        — with `background`, in this planner's one writer thread, made at the first such call
-        and kept (the node: the next request need not wait); returns how many there were."""
+        takes about as long as building it); returns how many there were."""
         with self._pending_lock:
             pending, self._pending = self._pending, []
-        if pending and background:
-            self.start_writer()
-            with self._pending_lock:
-                self._writes.extend(pending)
-                self._wake.notify()
-        if pending and not background:
-            for key, form in pending:
-                self._write(key, form)
+        for key, form in pending:
+            self._write(key, form)
         return len(pending)
-
-    def start_writer(self) -> None:
-        """Make the writer thread now (a long-running owner: its thread count stays flat)."""
-        with self._pending_lock:
-            if self._writer is None and self.disk_cache is not None:
-                self._writer = threading.Thread(target=self._write_loop, daemon=True,
-                                                name="disk-cache-writer")
-                self._writer.start()
-
-    @property
-    def writing(self) -> bool:
-        """Whether the writer thread has entries to write or is writing one."""
-        with self._pending_lock:
-            return bool(self._writes) or self._busy
-
-    def wait_written(self, timeout: float) -> bool:
-        """Wait up to `timeout` s for the writer thread to finish; True when it has (a process
-        should not end with the writer inside CasADi)."""
-        end = time.monotonic() + timeout
-        while self.writing and time.monotonic() < end:
-            time.sleep(0.05)
-        return not self.writing
-
-    def _write_loop(self) -> None:
-        while True:
-            with self._pending_lock:
-                while not self._writes:
-                    self._wake.wait()
-            while not self.idle():  # the owner's solves first: a write takes a core for seconds
-                time.sleep(IDLE_POLL_S)
-            with self._pending_lock:
-                key, form = self._writes.pop(0)
-                self._busy = True
-            try:
-                self._write(key, form)
-            finally:
-                with self._pending_lock:
-                    self._busy = False
 
     def _write(self, key: str, form: Formulation) -> None:
         self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
@@ -151,7 +98,7 @@ class Planner:
         used; ``plan.schedule`` says which schedules were tried and why. Raises TaskError when
         no candidate schedule passes the prechecks. Problems built meanwhile go to the disk
         cache afterwards, outside the time budget — or, with `store` False, at the caller's
-        :meth:`store_pending` (the node: once the plan is out).
+        :meth:`store_pending`.
 
         `warm_start`: a plan this one replans (the robot moved along it, the map or goal
         changed a little): a candidate schedule of its structure starts from its solution

@@ -87,25 +87,10 @@ def _terrain_distance(task: "Task", com: np.ndarray, reach: float) -> float:
     return float(d.min())
 
 
-def _body_points(task: "Task") -> np.ndarray:
-    """Points on the body cuboid's surface (body frame), (P, 3)."""
-    half = task.robot.body_half_extents
-    u = np.linspace(-1.0, 1.0, _BODY_FACE_SAMPLES)
-    a, b = np.meshgrid(u, u)
-    faces = []
-    for axis in range(3):
-        others = [i for i in range(3) if i != axis]
-        for sign in (-1.0, 1.0):
-            p = np.zeros((a.size, 3))
-            p[:, axis] = sign
-            p[:, others[0]], p[:, others[1]] = a.ravel(), b.ravel()
-            faces.append(p * half)
-    return np.concatenate(faces)
-
-
 def body_depth(task: "Task", com: np.ndarray, quat: np.ndarray) -> float:
     """How deep the body box at pose (com, quat) reaches into the sharp terrain (<= 0: clear)."""
-    world = com + Q.rotate(np.broadcast_to(quat, (len(_body_points(task)), 4)), _body_points(task))
+    points = task.robot.body_surface_points(_BODY_FACE_SAMPLES)
+    world = com + Q.rotate(np.broadcast_to(quat, (len(points), 4)), points)
     return float(np.max(task.terrain.height(world[:, :2]) - world[:, 2]))
 
 

@@ -184,7 +184,7 @@ def terrain_checks(task: Task, plan: Plan, dense: DenseMotion, opt: ValidationOp
             & (np.abs(dense.foot[:, 2] - plan.foot[end, 2]) <= opt.contact_height_tolerance)
         standing |= contact[end] & near
     clearance = np.where(standing, np.inf, clearance)
-    corners = _body_surface_points(task, opt.body_face_samples)  # (P, 3)
+    corners = task.robot.body_surface_points(opt.body_face_samples)  # (P, 3)
     world = dense.com[:, None, :] + Q.rotate(dense.quat[:, None, :], corners[None, :, :])
     body_clearance = np.min(world[..., 2] - terrain.height(world[..., :2]), axis=1)
     return [
@@ -195,23 +195,6 @@ def terrain_checks(task: Task, plan: Plan, dense: DenseMotion, opt: ValidationOp
         _check("body_above_terrain", body_clearance, opt.penetration_tolerance, dense.t, None,
                "body box height above the sharp terrain (m)", upper=False),
     ]
-
-
-def _body_surface_points(task: Task, n: int) -> np.ndarray:
-    """Points on the surface of the body cuboid (body frame), an n x n grid per face."""
-    half = task.robot.body_half_extents
-    u = np.linspace(-1.0, 1.0, n)
-    a, b = np.meshgrid(u, u)
-    points = []
-    for axis in range(3):
-        others = [i for i in range(3) if i != axis]
-        for sign in (-1.0, 1.0):
-            p = np.zeros((a.size, 3))
-            p[:, axis] = sign
-            p[:, others[0]] = a.ravel()
-            p[:, others[1]] = b.ravel()
-            points.append(p * half)
-    return np.unique(np.concatenate(points), axis=0)
 
 
 def kinematic_check(task: Task, dense: DenseMotion, opt: ValidationOptions) -> Check:

@@ -182,13 +182,24 @@ def test_an_identical_map_costs_nothing_and_the_status_names_the_map_used(system
 def test_gap_in_a_height_map_is_found_and_leapt(system):
     """The paper models the gap in the formulation; on a height map the node finds it itself
     (terrain far below the ground on both sides along the way) and keeps footholds out."""
+    from rclpy.parameter import Parameter
+
     planner, _, client = system
     stamp = planner._grid_stamp
     client.send_map(scenario_grid("gap", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
     assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
     start, plans = len(client.states()), client.count("plan")
-    client.send_goal(0.0, 0.9, 0.0)
-    assert wait_for(_finished(client, start), TIMEOUT)
+    # the automatic schedule's first candidate (4 steps) stalls after 37 iterations and the
+    # second (5 steps) converges in 10; its build is skipped when the budget left is below
+    # its expected build time, which happened in a loaded CI run (builds of 7-9 s there)
+    budget = planner.get_parameter("solver.max_wall_time").value
+    assert planner.set_parameters([Parameter("solver.max_wall_time", value=120.0)])[0].successful
+    try:
+        client.send_goal(0.0, 0.9, 0.0)
+        assert wait_for(_finished(client, start), TIMEOUT)
+    finally:
+        assert planner.set_parameters([Parameter("solver.max_wall_time",
+                                                 value=budget)])[0].successful
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
     assert wait_for(lambda: client.count("plan") == plans + 1, TIMEOUT)
     key = conv.stamp_key(client.last("plan").header.stamp)

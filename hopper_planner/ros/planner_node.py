@@ -166,8 +166,6 @@ class PlannerNode(common.SettingsNode):
         self._map_topic, self._goal_topic = self._subs[-3].topic_name, self._subs[-2].topic_name
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])
-        self._planner.idle = lambda: not self._worker.busy  # disk-cache writes between solves
-        self._planner.start_writer()
         self._configured = True
         self.get_logger().info(f"planning in frame '{self._settings['frame_id']}' with default "
                                f"task '{self._settings['default_task']}' (config "
@@ -181,9 +179,6 @@ class PlannerNode(common.SettingsNode):
         self._configured = False
         self.destroy_timer(self._replan_timer)
         finished = self._worker.shutdown(timeout)
-        # an entry being written to the disk cache is let finish (a process that ends with
-        # the writer inside CasADi may abort in finalisation); run_node does not wait for it
-        finished = self._planner.wait_written(timeout) and finished
         for sub in self._subs:
             self.destroy_subscription(sub)
         for pub in (*self._pubs.values(), self._pub_status):
@@ -432,8 +427,6 @@ class PlannerNode(common.SettingsNode):
             with self._lock:
                 if self._active is not None and self._active[0] is request:
                     self._active = None
-        # the plan is out: now the disk cache, beside the next requests (2-3 s a problem)
-        self._planner.store_pending(background=True)
 
     def _solve_request(self, request: Request) -> None:
         inputs: Inputs = request.payload
@@ -547,14 +540,6 @@ class PlannerNode(common.SettingsNode):
     @property
     def worker(self) -> LatestWorker:
         return self._worker
-
-    def stop_worker(self, timeout: float) -> bool:
-        """Also False while a disk-cache entry is being written: the process then leaves
-        without interpreter finalisation meeting the writer inside CasADi (the entry's
-        temporary file is trimmed later)."""
-        finished = super().stop_worker(timeout)
-        planner = getattr(self, "_planner", None)
-        return finished and not (planner is not None and planner.writing)
 
     def destroy_node(self) -> None:
         self._close(timeout=self._settings["solver.max_wall_time"] + 5.0)

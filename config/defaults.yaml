@@ -22,12 +22,12 @@ schedule:
   dt_min: 0.02                           # bound (i); kept positive: dt sits in denominators
   dt_max: 0.08
   max_turn_per_interval: 0.6             # |beta| <= tan(turn / 4) (NOTES trap 2: rotation aliasing)
-  max_stance_tilt_per_interval: 0.6      # ... and the roll and pitch of stance intervals (about the
-                                         # body x, y axes); at 0.6 (as max_turn_per_interval) no extra
-                                         # bound. 0.2 makes yaw_180, spinning_start and gap_08_yaw180
-                                         # re-integrate within 0.18 rad (the zero-cost problem tumbles
-                                         # the body in stance at 4-5 rad/s), but made other solves stall
-                                         # (a 4-step hop onto a 0.3 m step, a gap map): opt-in for now
+  max_stance_tilt_per_interval: 0.2      # ... and the roll and pitch of stance intervals (about the
+                                         # body x, y axes): the zero-cost problem tumbles the body in
+                                         # stance at 4-5 rad/s, where the re-integration drifts 0.4-0.5
+                                         # rad (yaw_180, spinning_start); 0.3 still drifted 0.40 rad.
+                                         # bench/scenarios.py at 10 s: 35/38 with 0.2, 32/38 with 0.6
+                                         # (= max_turn_per_interval: no extra rows)
   max_steps: 12                          # the automatic schedule tries at most this many steps
   max_knots_per_phase: 40                # ... and at most this many knots per phase
   nominal_knots_per_phase: 10            # auto: knots per phase when no flight must turn (Case 1)

@@ -63,7 +63,7 @@ planner_node:
       dt_min: 0.02
       dt_max: 0.08
       max_turn_per_interval: 0.6
-      max_stance_tilt_per_interval: 0.6
+      max_stance_tilt_per_interval: 0.2
     solver:
       constraint_tolerance: 5.0e-5
       max_iterations: 3000

@@ -179,7 +179,7 @@ def test_stance_turns_stay_within_their_bound_and_re_integrate(planner):
     from hopper_planner.validation import validate
 
     data = resources.load_yaml(Path(__file__).parents[1] / "bench" / "scenarios" / "yaw_180.yaml")
-    data["schedule"] = {"max_stance_tilt_per_interval": 0.2}   # opt-in (config/defaults.yaml)
+    data["schedule"] = {"max_stance_tilt_per_interval": 0.2}   # the default, pinned here
     task = task_from_dict(data, name="yaw_180")
     plan = planner.plan(task)
     assert plan.solver.success, plan.solver.message

@@ -104,6 +104,13 @@ class Constraints:
     def vector(self) -> Any:
         return ca.vertcat(*self.exprs) if self.exprs else ca.SX(0, 1)
 
+    def groups(self) -> list[list[int]]:
+        """Row indices of each group name, in the order the names first appear."""
+        out: dict[str, list[int]] = {}
+        for i, name in enumerate(self.row_group):
+            out.setdefault(name, []).append(i)
+        return list(out.values())
+
     def stripped(self) -> "Constraints":
         """The same rows, bounds and names without expressions (picklable)."""
         return Constraints([], list(self.lower), list(self.upper), list(self.row_group),

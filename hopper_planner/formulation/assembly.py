@@ -89,7 +89,7 @@ class Formulation:
         faces = self.nlp.faces
         self._pieces = derivative_pieces(self.variables.vector(), self.parameter_vector(),
                                          self.objective, self.constraints.vector(), outputs,
-                                         faces)
+                                         faces, self.constraints.groups())
         self._batches = [call.spec() for call in faces.deferred]
         self.functions = NlpFunctions(self._pieces, self._batches, task.terrain)
 

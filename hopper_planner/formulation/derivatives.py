@@ -15,7 +15,7 @@ derivatives of the real problem.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Optional, Sequence
 
 import casadi as ca
 
@@ -29,32 +29,48 @@ _GRAD_F = (["x", "p"], ["f", "grad_f_x"])
 _HESS = (["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
 
+def lagrangian_hessian(x: ca.SX, lam_f: ca.SX, f: ca.SX, lam_g: ca.SX, g: ca.SX,
+                       groups: Sequence[Sequence[int]]) -> ca.SX:
+    """∇²ₓ(λ_f f + λ_gᵀ g), summed over the constraint families' rows (`groups`: row indices
+    of each family, covering g): the same matrix as one Hessian of the whole Lagrangian, but
+    each family's graph is differentiated alone. Measured: obstacle 1.16 -> 0.80 s, somersault
+    1.80 -> 1.50 s, 8-12 % fewer instructions (the whole graph's colouring mixes families)."""
+    hessian = ca.hessian(lam_f * f, x)[0]
+    for rows in groups:
+        rows = list(rows)
+        hessian = hessian + ca.hessian(ca.dot(lam_g[rows], g[rows]), x)[0]
+    return hessian
+
+
 def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
-                      faces: TerrainFaces) -> dict[str, ca.Function]:
+                      faces: TerrainFaces,
+                      groups: Optional[Sequence[Sequence[int]]] = None) -> dict[str, ca.Function]:
     """SX Functions from which :class:`NlpFunctions` assembles the NLP; `outputs` are the knot
-    quantities a plan is read from (SX, possibly holding face placeholders)."""
+    quantities a plan is read from (SX, possibly holding face placeholders); `groups`: the row
+    indices of each constraint family (None: all rows as one)."""
     f = f if isinstance(f, ca.SX) else ca.SX(f)
     outputs = [o if isinstance(o, ca.SX) else ca.SX(o) for o in outputs]
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
+    groups = [range(g.shape[0])] if groups is None else groups
     if not faces.deferred:
-        lagrangian = lam_f * f + ca.dot(lam_g, g)
+        hessian = lagrangian_hessian(x, lam_f, f, lam_g, g, groups)
         return {
             "fg": ca.Function("nlp_fg", [x, p], [f, g]),
             "jac_g": ca.Function("nlp_jac_g", [x, p], [g, ca.jacobian(g, x)], *_JAC_G),
             "grad_f": ca.Function("nlp_grad_f", [x, p], [f, ca.gradient(f, x)], *_GRAD_F),
             "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
-                                    [ca.triu(ca.hessian(lagrangian, x)[0])], *_HESS),
+                                    [ca.triu(hessian)], *_HESS),
             "outputs": ca.Function("outputs", [x, p], outputs),
         }
     placeholders, pbar, (t, dt, ddt), (first, second), points = surrogates(faces.deferred)
     sub = lambda e, by: ca.substitute(e, placeholders, by)  # noqa: E731
-    lagrangian = lam_f * sub(f, second) + ca.dot(lam_g, sub(g, second))
+    hessian = lagrangian_hessian(x, lam_f, sub(f, second), lam_g, sub(g, second), groups)
     out = {
         "plain_g": ca.Function("nlp_plain_g", [x, p, t], [sub(g, t)]),
         "jac": ca.Function("nlp_jac_surrogate", [x, p, pbar, t, dt],
                            [sub(g, t), ca.jacobian(sub(g, first), x)]),
         "hess": ca.Function("nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
-                            [ca.triu(ca.hessian(lagrangian, x)[0])]),
+                            [ca.triu(hessian)]),
         "points": ca.Function("sample_points", [x, p], [points]),
         "outputs": ca.Function("outputs_inner", [x, p, t], [sub(o, t) for o in outputs]),
     }

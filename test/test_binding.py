@@ -102,8 +102,10 @@ def fast_swing(planner):
 def test_a_fast_swing_over_a_sharp_wall_stays_clear_between_knots(fast_swing):
     """The travel-grown clearance (foot samples_per_interval, dilation = radius + travel / M)
     does not cap the foot's travel per interval, yet keeps every point between knots out of
-    the sharp wall: the crossing interval is ten wall widths long, no knot is on the wall, and a
-    dense check (80 points per interval, sharp terrain) finds the foot nowhere inside it."""
+    the sharp wall: the crossing interval is longer than the old cap (0.16 m, eight wall widths;
+    the solution's own length, about 0.2 m, moves by 1e-4 m with the derivatives' rounding), no
+    knot is on the wall, and a dense check (80 points per interval, sharp terrain) finds the
+    foot nowhere inside it."""
     task, plan = fast_swing
     assert plan.solver.success, plan.solver.message
     wall = task.terrain.features[0]
@@ -112,8 +114,8 @@ def test_a_fast_swing_over_a_sharp_wall_stays_clear_between_knots(fast_swing):
             if min(y[k], y[k + 1]) < wall.start and max(y[k], y[k + 1]) > wall.end]
     assert len(over) == 1 and not np.any((y >= wall.start) & (y <= wall.end))
     travel = np.linalg.norm(plan.foot[over[0] + 1] - plan.foot[over[0]])
-    assert travel > 10 * (wall.end - wall.start)
-    assert np.linalg.norm(np.diff(plan.foot, axis=0), axis=1).max() > 0.16  # the old cap
+    assert travel > 0.16  # the old fixed per-interval cap
+    assert travel > 5 * (wall.end - wall.start)
     foot, body, when = ind.dense_clearance(task, plan, samples=80)
     assert foot >= -1e-6, f"foot {foot:.4f} m inside the terrain at t = {when:.3f} s"
     assert body > 0.0

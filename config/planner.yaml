@@ -67,7 +67,10 @@ planner_node:
     solver:
       constraint_tolerance: 5.0e-5
       max_iterations: 3000
-      max_wall_time: 20.0
+      max_wall_time: 30.0               # s, all candidates and builds of one request: on a 2-core
+                                        # machine the README's client example (a 0.3 m step, 2.4 m
+                                        # from the default start) spends 9-11 s on a failing 4-step
+                                        # candidate, then builds 5 steps in 8.4 s: 19.5-22 s in all
       print_level: 0
     cost:
       force: 0.0

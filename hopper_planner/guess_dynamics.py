@@ -19,6 +19,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
+from hopper_planner.integrators import impulse_weights
 from hopper_planner.task import Task
 
 
@@ -39,14 +40,6 @@ def consistent_com(task: Task, sketch: np.ndarray, dt: np.ndarray, feet: np.ndar
     return com, force
 
 
-def _impulse_weights(h: np.ndarray, split: str) -> tuple[np.ndarray, ...]:
-    """Per interval (n,) the weights of F⁻_k = a f_k + b f_{k+1} and F⁺_k = a' f_k + b' f_{k+1}
-    (integrators.force_impulses: eq. (11), or the linear split)."""
-    if split == "paper":
-        return h / 4.0, h / 4.0, h / 4.0, h / 4.0
-    return h / 3.0, h / 6.0, h / 6.0, h / 3.0
-
-
 def translational_system(task: Task, dt: np.ndarray) -> tuple[sparse.csr_matrix, np.ndarray]:
     """Eqs. (12)-(13) and the goal rows as the affine map A z + r0 of z = (c_1..c_N, f at the
     contact-set knots), each vector (3,) in turn: A (3R, 3(N+M)) and r0 (3R,) for R vector
@@ -55,7 +48,7 @@ def translational_system(task: Task, dt: np.ndarray) -> tuple[sparse.csr_matrix,
     n, m, g = ph.n_intervals, r.mass, r.gravity
     contact = list(ph.contact_set)
     column = {k: n + i for i, k in enumerate(contact)}  # force columns of A₁ by knot
-    a, b, a2, b2 = _impulse_weights(np.asarray(dt, float), task.formulation.impulse_split)
+    a, b, a2, b2 = impulse_weights(np.asarray(dt, float), task.formulation.impulse_split)
     up = np.array([0.0, 0.0, 1.0])
     rows: list[dict[int, float]] = []
     consts: list[np.ndarray] = []

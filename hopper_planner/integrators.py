@@ -41,14 +41,26 @@ def gravity_gradient(mass: float, gravity: float) -> np.ndarray:
     return mass * gravity * _UP
 
 
+def impulse_weights(h: Any, split: ImpulseSplit) -> tuple[Any, Any, Any, Any]:
+    """Weights (a⁻, b⁻, a⁺, b⁺) of an interval's split, F⁻ = a⁻ f_k + b⁻ f_{k+1} and
+    F⁺ = a⁺ f_k + b⁺ f_{k+1}: eq. (11) (all h/4) or the linear split (h/3, h/6; h/6, h/3).
+    h is a number, an array of steps (n,) or a symbol; the one place the split's numbers live
+    (the force impulses below and the initial guess's linear system use them)."""
+    if split == "paper":
+        quarter = h / 4.0
+        return quarter, quarter, quarter, quarter
+    return h / 3.0, h / 6.0, h / 6.0, h / 3.0
+
+
 def force_impulses(f_a: Any, f_b: Any, h: Any, split: ImpulseSplit) -> tuple[Any, Any]:
     """Left and right discrete forces (F⁻_k, F⁺_k) of one interval from its knot forces (3,)."""
-    if split == "paper":  # eq. (11)
+    a_l, b_l, a_r, b_r = impulse_weights(h, split)
+    if split == "paper":  # eq. (11): one impulse (f_k + f_{k+1}) h/4 on both sides
         half = B.scale(B.stack([a + b for a, b in zip(B.split(f_a, 3), B.split(f_b, 3))]),
-                       h / 4.0, 3)
+                       a_l, 3)
         return half, half
-    left = B.stack([h * (a / 3.0 + b / 6.0) for a, b in zip(B.split(f_a, 3), B.split(f_b, 3))])
-    right = B.stack([h * (a / 6.0 + b / 3.0) for a, b in zip(B.split(f_a, 3), B.split(f_b, 3))])
+    left = B.stack([a_l * a + b_l * b for a, b in zip(B.split(f_a, 3), B.split(f_b, 3))])
+    right = B.stack([a_r * a + b_r * b for a, b in zip(B.split(f_a, 3), B.split(f_b, 3))])
     return left, right
 
 
@@ -115,7 +127,7 @@ def torque_impulses(q_a: Any, q_b: Any, c_a: Any, c_b: Any, p_a: Any, p_b: Any, 
     if split == "paper":  # eq. (14) with τ_k = R_kᵀ((p_k - c_k) × f_k), split as eq. (11)
         body_a = Q.rotate_inverse(q_a, tau_a)
         body_b = Q.rotate_inverse(q_b, tau_b)
-        half = B.scale(_add(body_a, body_b), h / 4.0, 3)
+        half = B.scale(_add(body_a, body_b), impulse_weights(h, split)[0], 3)
         return half, half
     c_mid = midpoint_com(c_a, c_b, f_a, f_b, h, mass, gravity)
     p_mid = B.scale(_add(p_a, p_b), 0.5, 3)

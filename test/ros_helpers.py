@@ -76,6 +76,7 @@ class Client(Node):
         self.lock = threading.Lock()
         self.counts: dict[str, int] = {}
         self.arrivals: dict[str, list[float]] = {}  # time.monotonic() of each kept message
+        self.republished: set = set()  # stamp keys of plans this client republished itself
         self.got: dict[str, list] = {k: [] for k in
                                      ("status", "plan", "forces", "com_path", "foot_path",
                                       "markers", "verdict", "simulated_path", "dense")}

@@ -297,16 +297,15 @@ def _republished(client, change):
 def _mark_republished(client, stamp):
     """The client hears its own republished plans: remember their stamps to skip them."""
     key = conv.stamp_key(stamp)
-    if not hasattr(client, "republished"):
-        client.republished = set()
-    client.republished.add(key)
+    with client.lock:
+        client.republished.add(key)
     return key
 
 
 def _planners_last(client):
     """The last plan and forces the planner published (not one a test republished)."""
-    skip = getattr(client, "republished", set())
     with client.lock:
+        skip = set(client.republished)
         forces = {conv.stamp_key(m.header.stamp): m for m in client.got["forces"]}
         for plan in reversed(client.got["plan"]):
             key = conv.stamp_key(plan.header.stamp)

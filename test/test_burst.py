@@ -45,20 +45,22 @@ def test_burst_of_50_goals_solves_only_the_latest_and_stays_responsive():
                         client.odom_pub.publish(msg)
                         time.sleep(0.02)
 
-                prober = threading.Thread(target=probe)
-                prober.start()
-                ys = np.linspace(0.3, 1.0, 50)
-                for y in ys:
-                    client.send_goal(0.0, float(y), 0.0)
-                    time.sleep(0.02)
-
                 def all_answered():
                     finals = final_states(client.states())
                     return len(finals) == 50 and all(len(v) == 1 for v in finals.values())
 
-                assert wait_for(all_answered, 120.0), final_states(client.states())
-                stop.set()
-                prober.join()
+                prober = threading.Thread(target=probe)
+                prober.start()
+                try:  # the prober stops before the context does, whatever is asserted
+                    ys = np.linspace(0.3, 1.0, 50)
+                    for y in ys:
+                        client.send_goal(0.0, float(y), 0.0)
+                        time.sleep(0.02)
+                    answered = wait_for(all_answered, 120.0)
+                finally:
+                    stop.set()
+                    prober.join()
+                assert answered, final_states(client.states())
                 time.sleep(0.3)
                 finals = final_states(client.states())
                 last = max(finals)

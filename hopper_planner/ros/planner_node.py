@@ -38,6 +38,7 @@ from hopper_planner.terrain.height_map import same_grid, terrain_change
 
 NODE = "planner_node"
 ODOM_DEPTH = 100  # odometry subscription queue (msg_docs/planner_node.md)
+GOAL_DEPTH = 100  # goal queue: a burst of goals while a build holds the interpreter is not lost
 REPLAN_CHECK_PERIOD = 0.05  # s: a due replan starts within this (replan.max_rate is at most 20 Hz)
 
 
@@ -158,7 +159,10 @@ class PlannerNode(common.SettingsNode):
         self._subs.append(common.subscribe_height_map(
             self, self._on_height_map, self._refuse_height_map,
             lambda: self._settings.trial.formulation.height_map.max_input_bytes))
-        self._subs.append(self.create_subscription(PoseStamped, "goal_pose", self._on_goal, 10))
+        # every goal gets a status (latest wins): with a queue of 10, a 50 Hz burst during a build
+        # lost one goal (test_burst under CPU load); a queue of GOAL_DEPTH rides out 2 s of it
+        self._subs.append(self.create_subscription(PoseStamped, "goal_pose", self._on_goal,
+                                                   GOAL_DEPTH))
         # odometry comes at the estimator's rate: a queue of ODOM_DEPTH rides out the moments
         # the worker holds the interpreter (publishing a plan) without dropping messages
         self._subs.append(self.create_subscription(Odometry, "odom", self._on_odometry,

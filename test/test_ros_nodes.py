@@ -1,4 +1,5 @@
 """Planner and simulator nodes in one process with a test client, on their own ROS domain."""
+import contextlib
 import time
 
 import numpy as np
@@ -376,17 +377,11 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
 
     from ros_helpers import latched_publisher
 
-    from rclpy.parameter import Parameter
-
     _, simulator, client = system
     assert wait_for(lambda: client.count("plan") > 0 and client.count("forces") > 0, TIMEOUT)
     plan_pub = latched_publisher(client, MultiDOFJointTrajectory, "/planner_node/plan")
     forces_pub = latched_publisher(client, JointTrajectory, "/planner_node/contact_forces")
     mu = simulator._settings.trial.robot.friction_coefficient
-    # the verdict must not hinge on this machine's speed: a tumbling re-integration took
-    # 2 s alone and over the 10 s default budget in a loaded CI run
-    budget = simulator.get_parameter("budget").value
-    assert simulator.set_parameters([Parameter("budget", value=120.0)])[0].successful
 
     def outside_the_cone(plan, forces):
         k = int(np.argmax([p.effort[2] for p in forces.points]))
@@ -396,7 +391,8 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
     def wrong_joints(plan, forces):
         plan.joint_names = ["base", "foot"]
 
-    try:
+    # a tumbling re-integration took 2 s alone and over the 10 s default budget in a loaded run
+    with _unhurried(simulator):
         for change, level, needle in ((outside_the_cone, "ERROR", "INFEASIBLE"),
                                       (wrong_joints, "ERROR", "cannot validate")):
             plan, forces, key = _republished(client, change)
@@ -411,11 +407,28 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
             if needle == "INFEASIBLE":
                 assert values["feasible"] == "False"
                 assert values["check.friction_cone"].startswith("FAILED")
+
+
+@contextlib.contextmanager
+def _unhurried(simulator, seconds: float = 120.0):
+    """The simulator's verdict budget raised for one test: its verdict must not hinge on this
+    machine's speed (in-process, the re-integration shares the interpreter with the planner)."""
+    from rclpy.parameter import Parameter
+
+    budget = simulator.get_parameter("budget").value
+    assert simulator.set_parameters([Parameter("budget", value=seconds)])[0].successful
+    try:
+        yield
     finally:
         assert simulator.set_parameters([Parameter("budget", value=budget)])[0].successful
 
 
 def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
+    with _unhurried(system[1]):  # the 6 s plan's verdict took 10.6 s in a loaded full run
+        _a_goal_5_m_away(system)
+
+
+def _a_goal_5_m_away(system):
     from ros_helpers import flat_grid
 
     planner, _, client = system

@@ -64,28 +64,65 @@ class Budget:
             raise BudgetExceeded("time budget exceeded")
 
 
+def _cross(a: tuple, b: tuple) -> tuple:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def body_torque(q: tuple, r: tuple, f: tuple) -> tuple:
+    """R(q)ᵀ (r × f): the torque of force f (3,) at lever r (3,), world frame, in the body frame
+    of quaternion q (4,) — quaternion.rotate_inverse in plain floats (the right-hand side runs
+    thousands of times per verdict; the array-generic version costs ~0.7 ms a call)."""
+    tw = _cross(r, f)
+    u = (-q[1], -q[2], -q[3])
+    t = _cross(u, tw)
+    t = (2.0 * t[0], 2.0 * t[1], 2.0 * t[2])
+    ut = _cross(u, t)
+    return (tw[0] + q[0] * t[0] + ut[0], tw[1] + q[0] * t[1] + ut[1],
+            tw[2] + q[0] * t[2] + ut[2])
+
+
+def rigid_body_rates(y: np.ndarray, force: tuple, torque: tuple, mass: float,
+                     inertia: tuple, gravity: float) -> np.ndarray:
+    """ẏ of the state y = [c, v, q (wxyz), ω] (13,) under the world force `force` (3,) and the
+    body torque `torque` (3,): ċ = v, m v̇ = f - m g e_z, q̇ = ½ q ⊗ (0, ω),
+    I ω̇ = τ - ω × I ω (module docstring), in plain floats; returns (13,)."""
+    _, _, _, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = y.tolist()
+    iw = (inertia[0] * wx, inertia[1] * wy, inertia[2] * wz)
+    gyro = _cross((wx, wy, wz), iw)
+    return np.array([
+        vx, vy, vz,
+        force[0] / mass, force[1] / mass, force[2] / mass - gravity,
+        -0.5 * (qx * wx + qy * wy + qz * wz),
+        0.5 * (qw * wx + qy * wz - qz * wy),
+        0.5 * (qw * wy - qx * wz + qz * wx),
+        0.5 * (qw * wz + qx * wy - qy * wx),
+        (torque[0] - gyro[0]) / inertia[0], (torque[1] - gyro[1]) / inertia[1],
+        (torque[2] - gyro[2]) / inertia[2]])
+
+
+def _lerp(a: np.ndarray, b: np.ndarray, s: float) -> tuple:
+    return tuple(((1.0 - s) * a + s * b).tolist())
+
+
 def _rhs(robot: RobotModel, plan: Plan, knot: int, torque: TorqueModel,
          knot_torques: np.ndarray, budget: Budget = Budget()):
-    inertia = robot.inertia_diagonal
+    inertia = tuple(float(i) for i in robot.inertia_diagonal)
+    mass, gravity = float(robot.mass), float(robot.gravity)
     t0, t1 = plan.t[knot], plan.t[knot + 1]
     f0, f1 = plan.force[knot], plan.force[knot + 1]
     p0, p1 = plan.foot[knot], plan.foot[knot + 1]
     tau0, tau1 = knot_torques[knot], knot_torques[knot + 1]
-    gravity = np.array([0.0, 0.0, -robot.gravity])
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         budget.check()  # absurd forces make the adaptive steps tiny: a bounded wait, not a hang
         s = (t - t0) / (t1 - t0)
-        c, v, q, w = y[0:3], y[3:6], y[6:10], y[10:13]
-        f = (1.0 - s) * f0 + s * f1
+        f = _lerp(f0, f1, s)
         if torque == "foot":
-            p = (1.0 - s) * p0 + s * p1
-            tau = Q.rotate_inverse(q, np.cross(p - c, f))
+            p = _lerp(p0, p1, s)
+            tau = body_torque(tuple(y[6:10].tolist()), (p[0] - y[0], p[1] - y[1], p[2] - y[2]), f)
         else:
-            tau = (1.0 - s) * tau0 + s * tau1
-        q_dot = 0.5 * Q.multiply(q, np.concatenate([[0.0], w]))
-        w_dot = (tau - np.cross(w, inertia * w)) / inertia
-        return np.concatenate([v, f / robot.mass + gravity, q_dot, w_dot])
+            tau = _lerp(tau0, tau1, s)
+        return rigid_body_rates(y, f, tau, mass, inertia, gravity)
 
     return rhs
 
@@ -125,16 +162,15 @@ def hold(robot: RobotModel, trajectory: Trajectory, foot: np.ndarray, force: np.
     """Continue a simulated trajectory for `duration` seconds with the foot fixed at `foot`
     (3,) and the contact force held at `force` (3,), the torque about the simulated CoM: what
     happens after a plan that ends at rest, if the robot keeps pushing as it ended."""
-    inertia = robot.inertia_diagonal
-    gravity = np.array([0.0, 0.0, -robot.gravity])
+    inertia = tuple(float(i) for i in robot.inertia_diagonal)
+    mass, gravity = float(robot.mass), float(robot.gravity)
+    f = tuple(float(x) for x in force)
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         budget.check()
-        c, v, q, w = y[0:3], y[3:6], y[6:10], y[10:13]
-        tau = Q.rotate_inverse(q, np.cross(foot - c, force))
-        q_dot = 0.5 * Q.multiply(q, np.concatenate([[0.0], w]))
-        w_dot = (tau - np.cross(w, inertia * w)) / inertia
-        return np.concatenate([v, force / robot.mass + gravity, q_dot, w_dot])
+        lever = (foot[0] - y[0], foot[1] - y[1], foot[2] - y[2])
+        return rigid_body_rates(y, f, body_torque(tuple(y[6:10].tolist()), lever, f), mass,
+                                inertia, gravity)
 
     y0 = np.concatenate([trajectory.com[-1], trajectory.velocity[-1], trajectory.quat_wxyz[-1],
                          trajectory.omega_body[-1]])

@@ -8,7 +8,7 @@ import pytest
 
 from hopper_planner import quaternion as Q
 from hopper_planner.plan import Plan, SolverStats
-from hopper_planner.simulation import simulate
+from hopper_planner.simulation import body_torque, rigid_body_rates, simulate
 from hopper_planner.task import InitialState
 from hopper_planner.terrain import Block, FeatureTerrain
 from hopper_planner.validation import validate
@@ -42,6 +42,27 @@ def test_torque_free_spin_conserves_angular_momentum(solved):
     assert np.max(np.abs(momentum - momentum[0])) < 1e-8 * np.linalg.norm(momentum[0])
     energy = 0.5 * np.sum(robot.inertia_diagonal * sim.omega_body ** 2, axis=1)
     assert np.max(np.abs(energy - energy[0])) < 1e-8 * energy[0]
+
+
+def test_the_float_right_hand_side_equals_the_quaternion_module():
+    """The simulator's plain-float dynamics (written out for speed) against the package's
+    array quaternion algebra, on random states with non-unit quaternions (between knots the
+    integrated q drifts off the unit sphere)."""
+    rng = np.random.default_rng(7)
+    mass, gravity, inertia = 80.0, 9.81, np.array([1.3, 2.1, 0.7])
+    for _ in range(20):
+        y = rng.normal(size=13)
+        force, lever = rng.normal(size=3) * 300.0, rng.normal(size=3)
+        q, omega = y[6:10], y[10:13]
+        tau = Q.rotate_inverse(q, np.cross(lever, force))
+        assert np.allclose(body_torque(tuple(q), tuple(lever), tuple(force)), tau,
+                           rtol=1e-13, atol=1e-10)
+        expected = np.concatenate([
+            y[3:6], force / mass - [0.0, 0.0, gravity], 0.5 * Q.multiply(q, np.r_[0.0, omega]),
+            (tau - np.cross(omega, inertia * omega)) / inertia])
+        rates = rigid_body_rates(y, tuple(force), tuple(tau), mass, tuple(inertia), gravity)
+        assert rates.shape == (13,)
+        assert np.allclose(rates, expected, rtol=1e-13, atol=1e-10)
 
 
 @pytest.mark.parametrize("name", ["obstacle", "gap", "somersault"])

@@ -7,8 +7,10 @@ Each task is planned as a user would (its own file, automatic schedule where it 
 ``solver.max_wall_time`` set to --wall-time (all tries and builds together), then validated by
 re-integration (between-knot clearance against the sharp terrain included). Prints per
 scenario: success, steps chosen, tries, iterations of the plan, solve time of all tries, build
-time, the verdict and what failed; then the share that converged and validated, and the
-median and largest solve time; writes the same as JSON.
+time, the wall time until the plan (the disk-cache write of newly built problems follows it
+and is reported apart, as ``cache_write_s`` in the JSON), the verdict and what failed; then
+the share that converged and validated, and the median and largest solve time; writes the
+same as JSON.
 """
 from __future__ import annotations
 
@@ -30,18 +32,26 @@ from hopper_planner.validation import validate
 HERE = Path(__file__).parent / "scenarios"
 
 
+def _store(planner: Planner) -> float:
+    """Write the problems built for the last scenario to the disk cache; seconds it took."""
+    start = time.perf_counter()
+    planner.store_pending()
+    return time.perf_counter() - start
+
+
 def run(path: Path, planner: Planner, wall_time: float) -> dict:
     data = merge(resources.load_yaml(path), {"solver": {"max_wall_time": wall_time}})
     row = {"scenario": path.stem}
     start = time.perf_counter()
     try:
         task = task_from_dict(data, name=path.stem)
-        plan = planner.plan(task)
+        plan = planner.plan(task, store=False)
     except HopperPlannerError as error:
         row.update(success=False, feasible=False, message=str(error),
-                   wall_s=time.perf_counter() - start)
+                   wall_s=time.perf_counter() - start, cache_write_s=_store(planner))
         return row
-    row["wall_s"] = time.perf_counter() - start
+    # the wait for the plan; writing new problems to the disk cache comes after, apart
+    row.update(wall_s=time.perf_counter() - start, cache_write_s=_store(planner))
     report = plan.schedule
     tried = [a for a in report.attempts if a.outcome in ("chosen", "failed")]
     row.update(success=plan.solver.success, steps=report.steps,

@@ -163,6 +163,16 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--resolution", type=float, default=0.05,
                         help="cell size of --export-height-map (m, default 0.05)")
     args = parser.parse_args(argv)
+    planner = Planner(cache_size=1)
+    try:
+        return _plan_and_report(parser, args, planner)
+    finally:
+        # the plan's report first: a newly built problem goes to the disk cache after it
+        planner.store_pending()
+
+
+def _plan_and_report(parser: argparse.ArgumentParser, args: argparse.Namespace,
+                     planner: Planner) -> int:
     try:
         for path, is_dir, option in ((args.out, False, "--out"), (args.plot, True, "--plot"),
                                      (args.export_height_map, False, "--export-height-map")):
@@ -184,13 +194,13 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
         if args.export_height_map:
             print(export_height_map(task, args.export_height_map, args.resolution))
             return 0
-        plan = Planner(cache_size=1).plan(task)
+        plan = planner.plan(task, store=False)
         task = concrete_task(task, plan)
     except SolveError as error:
         return _fail(parser.prog, f"no feasible plan: {error}", 1)
     except HopperPlannerError as error:
         return _fail(parser.prog, str(error), 2)
-    print(summary(task, plan))
+    print(summary(task, plan), flush=True)
     if plan.schedule is not None:
         print(plan.schedule.summary())
     if args.out:

@@ -145,3 +145,16 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_solve(tmp_path):
     nested = tmp_path / "new" / "deeper" / "plan.json"  # a missing folder is created
     assert _run("hopper-plan", "obstacle", "--out", nested).returncode == 0
     assert load_plan(nested).n_knots == 51
+
+
+def test_hopper_plan_leaves_its_problem_in_the_disk_cache_for_the_next_process(tmp_path):
+    """The plan's report comes before the disk-cache write (the write is no longer part of the
+    wait for the plan), but the write still happens: the next process restores the problem."""
+    env = dict(os.environ, HOPPER_PLANNER_CACHE_DIR=str(tmp_path / "cache"))
+    first = _run("hopper-plan", "gap", env=env)
+    assert first.returncode == 0, first.stdout + first.stderr
+    assert "(built)" in first.stdout
+    assert list((tmp_path / "cache").iterdir()), "nothing written to the disk cache"
+    second = _run("hopper-plan", "gap", env=env)
+    assert second.returncode == 0, second.stdout + second.stderr
+    assert "(disk)" in second.stdout, second.stdout

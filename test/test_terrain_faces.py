@@ -176,3 +176,31 @@ def test_uniform_cubic_closed_form_equals_cox_de_boor():
     span_b, general = bspline.basis_derivatives(knots, 3, x, 3)
     assert np.array_equal(span_a, span_b)
     assert np.allclose(fast, general, rtol=1e-10, atol=1e-9)
+
+
+def test_family_wise_derivatives_equal_the_whole_graphs():
+    """derivatives.py differentiates each constraint family's rows alone (Jacobian and
+    Lagrangian Hessian) and puts them back in g's row order: at a perturbed guess they equal
+    one Jacobian / Hessian of the whole g (inline faces: the pieces are the solver's own), with
+    rows of many families and a non-trivial order (the families interleave by knot)."""
+    task = with_schedule(load_task("obstacle"), 2, 6)
+    terrain = task.terrain
+    inline = task.replace(terrain=_InlineFeatures(0.0, [feature_from_dict(f, "f") for f in
+                                                        FEATURES], terrain.smoothing,
+                                                  terrain.gap_detection))
+    form = Formulation(inline)
+    assert not form.functions.deferred
+    groups = form.constraints.groups()
+    assert len(groups) > 5 and any(rows != list(range(rows[0], rows[-1] + 1)) for rows in groups)
+    x, p, g = form.variables.vector(), form.parameter_vector(), form.constraints.vector()
+    rng = np.random.default_rng(5)
+    x0 = build_initial_guess(form, inline) + 0.01 * rng.standard_normal(form.variables.size)
+    p0 = form.parameter_values(inline)
+    lam = rng.standard_normal(g.shape[0])
+    jac = ca.Function("j", [x, p], [ca.jacobian(g, x)])(x0, p0)
+    hess = ca.Function("h", [x, p], [ca.triu(ca.hessian(ca.dot(ca.DM(lam), g), x)[0])])(x0, p0)
+    _, jac_pieces = form.functions.options["jac_g"](x0, p0)
+    hess_pieces = form.functions.options["hess_lag"](x0, p0, 0.0, lam)
+    assert np.abs(np.asarray(ca.densify(jac))).max() > 1.0
+    assert np.max(np.abs(np.asarray(ca.densify(jac_pieces - jac)))) < 1e-10
+    assert np.max(np.abs(np.asarray(ca.densify(hess_pieces - hess)))) < 1e-7

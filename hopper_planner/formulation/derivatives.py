@@ -42,6 +42,18 @@ def lagrangian_hessian(x: ca.SX, lam_f: ca.SX, f: ca.SX, lam_g: ca.SX, g: ca.SX,
     return hessian
 
 
+def constraint_jacobian(g: ca.SX, x: ca.SX, groups: Sequence[Sequence[int]]) -> ca.SX:
+    """∂g/∂x with each constraint family's rows (`groups`) differentiated alone and put back in
+    g's row order: the same matrix as one Jacobian of g, for fewer seeds per family (the whole
+    graph's colouring mixes families, as in :func:`lagrangian_hessian`)."""
+    order = [i for rows in groups for i in rows]
+    stacked = ca.vertcat(*[ca.jacobian(g[list(rows)], x) for rows in groups])
+    position = [0] * len(order)
+    for where, row in enumerate(order):
+        position[row] = where
+    return stacked[position, :]
+
+
 def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
                       faces: TerrainFaces,
                       groups: Optional[Sequence[Sequence[int]]] = None) -> dict[str, ca.Function]:
@@ -56,7 +68,8 @@ def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
         hessian = lagrangian_hessian(x, lam_f, f, lam_g, g, groups)
         return {
             "fg": ca.Function("nlp_fg", [x, p], [f, g]),
-            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, ca.jacobian(g, x)], *_JAC_G),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, constraint_jacobian(g, x, groups)],
+                                  *_JAC_G),
             "grad_f": ca.Function("nlp_grad_f", [x, p], [f, ca.gradient(f, x)], *_GRAD_F),
             "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
                                     [ca.triu(hessian)], *_HESS),
@@ -68,7 +81,7 @@ def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
     out = {
         "plain_g": ca.Function("nlp_plain_g", [x, p, t], [sub(g, t)]),
         "jac": ca.Function("nlp_jac_surrogate", [x, p, pbar, t, dt],
-                           [sub(g, t), ca.jacobian(sub(g, first), x)]),
+                           [sub(g, t), constraint_jacobian(sub(g, first), x, groups)]),
         "hess": ca.Function("nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
                             [ca.triu(hessian)]),
         "points": ca.Function("sample_points", [x, p], [points]),

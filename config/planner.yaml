@@ -21,6 +21,10 @@ planner_node:
     cache_size: 4                       # compiled NLPs kept (one per structure: maps of one window share one)
     max_preemptions: 3                  # progress guarantee: after this many solves in a row were stopped
                                         # by newer goals or maps, the running one finishes (0: each finishes)
+    queues:                             # subscription queue depths (read-only, set at start-up)
+      goal: 100                         # a 50 Hz burst of goals while a build holds the interpreter
+                                        # is queued, not dropped (depth 10 lost one: each gets a status)
+      odometry: 100                     # odometry at the estimator's rate rides out a plan's publishing
     height_map:                         # size limits: formulation.height_map in defaults.yaml
       crop_margin: 1.5                  # m: maps are cropped to start/goal box plus this
       crop_quantum: 0.5                 # m: crop windows snap to this grid, so nearby goals share one NLP

@@ -115,6 +115,24 @@ class Client(Node):
         with self.lock:
             return self.got[key][-1]
 
+    def mark_republished(self, stamp) -> tuple:
+        """The client hears the plans it republishes itself: remember their stamps to skip
+        them; returns the stamp's key."""
+        key = conv.stamp_key(stamp)
+        with self.lock:
+            self.republished.add(key)
+        return key
+
+    def planners_last(self):
+        """The last plan and forces the planner published (not one this client republished)."""
+        with self.lock:
+            forces = {conv.stamp_key(m.header.stamp): m for m in self.got["forces"]}
+            for plan in reversed(self.got["plan"]):
+                key = conv.stamp_key(plan.header.stamp)
+                if key not in self.republished and key in forces:
+                    return plan, forces[key]
+        raise AssertionError("no plan from the planner yet")
+
     def states(self) -> list[dict]:
         with self.lock:
             return [conv.status_values(m) for m in self.got["status"]]
@@ -136,6 +154,20 @@ class Client(Node):
         pose = Pose(position=Point(x=float(x), y=float(y), z=float(z)),
                     orientation=Quaternion(w=float(q[0]), x=float(q[1]), y=float(q[2]), z=float(q[3])))
         self.goal_pub.publish(PoseStamped(header=self.header(frame), pose=pose))
+
+
+@contextmanager
+def parameter_for_test(node: Node, name: str, value):
+    """Node parameter `name` set to `value` for one test and set back after it, whatever
+    fails (e.g. a budget raised so that a verdict does not hinge on this machine's speed)."""
+    from rclpy.parameter import Parameter
+
+    before = node.get_parameter(name).value
+    assert node.set_parameters([Parameter(name, value=value)])[0].successful
+    try:
+        yield
+    finally:
+        assert node.set_parameters([Parameter(name, value=before)])[0].successful
 
 
 def flat_grid(x=(-0.8, 0.8), y=(-2.2, 1.8), res=0.04, height=0.0) -> conv.HeightGrid:

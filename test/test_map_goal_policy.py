@@ -322,3 +322,25 @@ def test_a_second_planner_with_the_same_name_is_warned_about(system):
         executor.shutdown()
     finally:
         twin.destroy_node()
+
+
+def test_queue_depths_come_from_the_parameters_and_are_checked(system):
+    """queues.goal / queues.odometry set the subscriptions' depths at start-up (a 50 Hz goal
+    burst during a build overflowed a queue of 10), are read-only, and must be >= 1."""
+    from rclpy.parameter import Parameter
+
+    from hopper_planner.errors import HopperPlannerError
+
+    _, _, _, context = system
+    node = PlannerNode(context=context, namespace="/queues_test", parameter_overrides=[
+        Parameter("queues.goal", value=7), Parameter("queues.odometry", value=3)])
+    try:
+        depths = {s.topic_name.rsplit("/", 1)[-1]: s.qos_profile.depth for s in node.subscriptions}
+        assert depths["goal_pose"] == 7 and depths["odom"] == 3, depths
+        result = node.set_parameters([Parameter("queues.goal", value=10)])[0]
+        assert not result.successful and "read-only" in result.reason
+    finally:
+        node.destroy_node()
+    with pytest.raises(HopperPlannerError, match="queues.goal: must be >= 1"):
+        PlannerNode(context=context, namespace="/queues_test",
+                    parameter_overrides=[Parameter("queues.goal", value=0)]).destroy_node()

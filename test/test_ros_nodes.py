@@ -1,5 +1,4 @@
 """Planner and simulator nodes in one process with a test client, on their own ROS domain."""
-import contextlib
 import time
 
 import numpy as np
@@ -10,7 +9,7 @@ from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.demo import scenario_grid
 from hopper_planner.ros.planner_node import PlannerNode
 from hopper_planner.ros.simulator_node import SimulatorNode
-from ros_helpers import Client, ros_context, spinning, wait_for
+from ros_helpers import Client, parameter_for_test, ros_context, spinning, wait_for
 
 DOMAIN = 61
 TIMEOUT = 90.0
@@ -183,8 +182,6 @@ def test_an_identical_map_costs_nothing_and_the_status_names_the_map_used(system
 def test_gap_in_a_height_map_is_found_and_leapt(system):
     """The paper models the gap in the formulation; on a height map the node finds it itself
     (terrain far below the ground on both sides along the way) and keeps footholds out."""
-    from rclpy.parameter import Parameter
-
     planner, _, client = system
     stamp = planner._grid_stamp
     client.send_map(scenario_grid("gap", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
@@ -193,14 +190,9 @@ def test_gap_in_a_height_map_is_found_and_leapt(system):
     # the automatic schedule's first candidate (4 steps) stalls after 37 iterations and the
     # second (5 steps) converges in 10; its build is skipped when the budget left is below
     # its expected build time, which happened in a loaded CI run (builds of 7-9 s there)
-    budget = planner.get_parameter("solver.max_wall_time").value
-    assert planner.set_parameters([Parameter("solver.max_wall_time", value=120.0)])[0].successful
-    try:
+    with parameter_for_test(planner, "solver.max_wall_time", 120.0):
         client.send_goal(0.0, 0.9, 0.0)
         assert wait_for(_finished(client, start), TIMEOUT)
-    finally:
-        assert planner.set_parameters([Parameter("solver.max_wall_time",
-                                                 value=budget)])[0].successful
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
     assert wait_for(lambda: client.count("plan") == plans + 1, TIMEOUT)
     key = conv.stamp_key(client.last("plan").header.stamp)
@@ -288,31 +280,11 @@ def _republished(client, change):
     """The last plan and forces with a new stamp, after change(plan, forces) edits them."""
     import copy
 
-    plan, forces = (copy.deepcopy(m) for m in _planners_last(client))
+    plan, forces = (copy.deepcopy(m) for m in client.planners_last())
     stamp = client.get_clock().now().to_msg()
     plan.header.stamp = forces.header.stamp = stamp
     change(plan, forces)
-    return plan, forces, _mark_republished(client, stamp)
-
-
-def _mark_republished(client, stamp):
-    """The client hears its own republished plans: remember their stamps to skip them."""
-    key = conv.stamp_key(stamp)
-    with client.lock:
-        client.republished.add(key)
-    return key
-
-
-def _planners_last(client):
-    """The last plan and forces the planner published (not one a test republished)."""
-    with client.lock:
-        skip = set(client.republished)
-        forces = {conv.stamp_key(m.header.stamp): m for m in client.got["forces"]}
-        for plan in reversed(client.got["plan"]):
-            key = conv.stamp_key(plan.header.stamp)
-            if key not in skip and key in forces:
-                return plan, forces[key]
-    raise AssertionError("no plan from the planner yet")
+    return plan, forces, client.mark_republished(stamp)
 
 
 def _verdict_for(client, key):
@@ -352,8 +324,8 @@ def test_plan_dense_is_sampled_at_the_rate_and_agrees_with_the_re_integration(sy
 
     import copy
     stamp = client.get_clock().now().to_msg()
-    _mark_republished(client, stamp)
-    shifted, plan2, forces2 = (copy.deepcopy(m) for m in (dense_msg, *_planners_last(client)))
+    client.mark_republished(stamp)
+    shifted, plan2, forces2 = (copy.deepcopy(m) for m in (dense_msg, *client.planners_last()))
     for m in (shifted, plan2, forces2):
         m.header.stamp = stamp
     late = [p for p in shifted.points if conv.seconds(p.time_from_start) + 0.1 < end]
@@ -392,7 +364,7 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
         plan.joint_names = ["base", "foot"]
 
     # a tumbling re-integration took 2 s alone and over the 10 s default budget in a loaded run
-    with _unhurried(simulator):
+    with parameter_for_test(simulator, "budget", 120.0):  # verdict budget
         for change, level, needle in ((outside_the_cone, "ERROR", "INFEASIBLE"),
                                       (wrong_joints, "ERROR", "cannot validate")):
             plan, forces, key = _republished(client, change)
@@ -409,22 +381,10 @@ def test_simulator_says_infeasible_or_cannot_validate(system):
                 assert values["check.friction_cone"].startswith("FAILED")
 
 
-@contextlib.contextmanager
-def _unhurried(simulator, seconds: float = 120.0):
-    """The simulator's verdict budget raised for one test: its verdict must not hinge on this
-    machine's speed (in-process, the re-integration shares the interpreter with the planner)."""
-    from rclpy.parameter import Parameter
-
-    budget = simulator.get_parameter("budget").value
-    assert simulator.set_parameters([Parameter("budget", value=seconds)])[0].successful
-    try:
-        yield
-    finally:
-        assert simulator.set_parameters([Parameter("budget", value=budget)])[0].successful
-
-
 def test_a_goal_5_m_away_gets_a_rest_plan_with_the_hop_count_chosen(system):
-    with _unhurried(system[1]):  # the 6 s plan's verdict took 10.6 s in a loaded full run
+    # the simulator's verdict budget raised: the 6 s plan's verdict took 10.6 s in a loaded
+    # full run (before the re-integration's float right-hand side)
+    with parameter_for_test(system[1], "budget", 120.0):
         _a_goal_5_m_away(system)
 
 
@@ -434,7 +394,6 @@ def _a_goal_5_m_away(system):
     planner, _, client = system
     client.send_map(flat_grid(x=(-1.0, 1.0), y=(-2.4, 4.8), res=0.04), wait=30.0)
     start = len(client.states())
-    verdicts = client.count("verdict")
     client.send_goal(0.0, 3.6, 0.0)  # the start is (0, -1.4): 5 m away, "stand there"
     assert wait_for(_finished(client, start), TIMEOUT), client.states()
     final = [s for s in client.states()[start:] if "request" in s][-1]

@@ -38,6 +38,8 @@ DESCRIPTIONS = {
                   "change takes effect at once",
     "max_preemptions": "progress guarantee: after this many solves in a row were stopped by newer "
                        "goals or maps, the running one is allowed to finish (0: every one finishes)",
+    "queues": "subscription queue depths: goal (a burst of goals during a build is queued, each "
+              "gets its status) and odometry; set at start-up",
     "robot": "rigid-body model (Table I of the paper)",
     "schedule": "phase schedule: steps = contact phases (or auto), knots_per_phase (or auto), "
                 "dt bounds",
@@ -88,7 +90,8 @@ DYNAMIC = ("schedule.steps", "schedule.knots_per_phase")  # an integer or "auto"
 # set at start-up only (ROS refuses runtime changes with a reason): topics are created once,
 # the spin slice is fixed, and a frame changed under accepted maps and odometry would mix frames
 READ_ONLY = ("frame_id", "plan_topic", "forces_topic", "plan_info_topic", "plan_dense_topic",
-             "spin_period", "duplicate_check_period", "record_dir", "verdict_topic")
+             "spin_period", "duplicate_check_period", "record_dir", "verdict_topic",
+             "queues.goal", "queues.odometry")
 
 
 def latched(depth: int = 1) -> QoSProfile:
@@ -139,7 +142,7 @@ UNITS = {"robot.body_size": "m", "robot.mass": "kg", "robot.inertia": "kg m^2",
          "contact_speed": "m/s", "rest_speed": "m/s, rad/s", "crop_margin": "m",
          "plan_info_wait": "s", "spin_period": "s", "shutdown_timeout": "s",
          "duplicate_check_period": "s", "dense.rate": "Hz", "replan.max_rate": "Hz",
-         "log_throttle": "s"}
+         "log_throttle": "s", "queues.goal": "messages", "queues.odometry": "messages"}
 
 
 def extra_defaults(node_name: str) -> dict[str, Any]:

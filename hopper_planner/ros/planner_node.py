@@ -37,8 +37,6 @@ from hopper_planner.terrain import Terrain
 from hopper_planner.terrain.height_map import same_grid, terrain_change
 
 NODE = "planner_node"
-ODOM_DEPTH = 100  # odometry subscription queue (msg_docs/planner_node.md)
-GOAL_DEPTH = 100  # goal queue: a burst of goals while a build holds the interpreter is not lost
 REPLAN_CHECK_PERIOD = 0.05  # s: a due replan starts within this (replan.max_rate is at most 20 Hz)
 
 
@@ -65,7 +63,8 @@ def load_settings(values: dict[str, Any]) -> Settings:
                  "markers.force_scale", "odometry.max_future") + common.PROCESS_PARAMETERS:
         if not values[name] > 0:
             raise HopperPlannerError(f"{name}: must be > 0")
-    for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points"):
+    for name in ("cache_size", "markers.snapshots", "markers.max_terrain_points", "queues.goal",
+                 "queues.odometry"):
         if not values[name] >= 1:
             raise HopperPlannerError(f"{name}: must be >= 1")
     for name in ("max_preemptions", "height_map.replan_threshold", "log_throttle"):
@@ -160,13 +159,13 @@ class PlannerNode(common.SettingsNode):
             self, self._on_height_map, self._refuse_height_map,
             lambda: self._settings.trial.formulation.height_map.max_input_bytes))
         # every goal gets a status (latest wins): with a queue of 10, a 50 Hz burst during a build
-        # lost one goal (test_burst under CPU load); a queue of GOAL_DEPTH rides out 2 s of it
+        # lost one goal (test_burst under CPU load); queues.goal (100) rides out 2 s of it
         self._subs.append(self.create_subscription(PoseStamped, "goal_pose", self._on_goal,
-                                                   GOAL_DEPTH))
-        # odometry comes at the estimator's rate: a queue of ODOM_DEPTH rides out the moments
-        # the worker holds the interpreter (publishing a plan) without dropping messages
+                                                   self._settings["queues.goal"]))
+        # odometry comes at the estimator's rate: queues.odometry rides out the moments the
+        # worker holds the interpreter (publishing a plan) without dropping messages
         self._subs.append(self.create_subscription(Odometry, "odom", self._on_odometry,
-                                                   ODOM_DEPTH))
+                                                   self._settings["queues.odometry"]))
         self._map_topic, self._goal_topic = self._subs[-3].topic_name, self._subs[-2].topic_name
         self._worker = LatestWorker(self._solve, self._superseded,
                                     max_preemptions=self._settings["max_preemptions"])

@@ -179,8 +179,7 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
             continue
         expected = build_rate * _intervals(n, knots) if build_rate else 0.0
         if tries and time.perf_counter() + expected >= deadline:
-            # a build abandoned at the deadline is time lost: do not start one the budget
-            # cannot hold
+            # a build cannot be interrupted: do not start one the budget cannot hold
             report.attempts.append(Attempt(n, knots, SKIPPED, "solver.max_wall_time left "
                                            f"({max(0.0, deadline - time.perf_counter()):.1f} s) "
                                            f"is less than its build (about {expected:.1f} s)"))

@@ -8,7 +8,6 @@ from typing import Literal, Optional, Union
 import numpy as np
 
 from hopper_planner import integrators as I
-from hopper_planner.budget import Budget
 from hopper_planner.formulation import Formulation, assign_gaps
 from hopper_planner.formulation import terminal
 from hopper_planner.formulation.objective import is_feasibility_problem
@@ -52,16 +51,15 @@ class Planner:
         """Keep at most `cache_size` compiled problems from now on (the oldest go first)."""
         self._cache.resize(cache_size)
 
-    def compile(self, task: Task, key: Optional[str] = None,
-                budget: Budget = Budget()) -> tuple[CompiledProblem, float, str]:
+    def compile(self, task: Task, key: Optional[str] = None) -> tuple[CompiledProblem, float, str]:
         """The compiled problem for this task's structure (`key`, when known), the time spent
         making it (0 when it was in memory) and where it came from: "memory", "disk" or
-        "built". A build raises BudgetExceeded when `budget` runs out (nothing is kept)."""
+        "built"."""
         key = key or structure_key(task)
         source = ["memory"]
 
         def make() -> CompiledProblem:
-            form, source[0] = self._formulation(task, key, budget)
+            form, source[0] = self._formulation(task, key)
             return CompiledProblem(form, task.solver, stop_when_feasible=(
                 task.solver.stop_at_first_feasible and is_feasibility_problem(task)))
 
@@ -69,14 +67,13 @@ class Planner:
         problem, made = self._cache.get_or_make(key, make)
         return problem, time.perf_counter() - start if made else 0.0, source[0]
 
-    def _formulation(self, task: Task, key: str,
-                     budget: Budget = Budget()) -> tuple[Formulation, str]:
+    def _formulation(self, task: Task, key: str) -> tuple[Formulation, str]:
         """Restored from the disk cache when a valid entry is there, else built (and kept)."""
         if self.disk_cache is not None:
             found = self.disk_cache.load(key)
             if found.snapshot is not None:
                 return Formulation.restore(task, found.snapshot), "disk"
-        form = Formulation(task, budget)
+        form = Formulation(task)
         if self.disk_cache is not None:  # written after the solve (store_pending): 1-2 s
             with self._pending_lock:
                 self._pending.append((key, form))
@@ -137,10 +134,7 @@ class Planner:
         """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`;
         from `warm`'s solution when it is of this structure (``(key, x)``)."""
         key = structure_key(task)
-        # a build is abandoned at the deadline (BudgetExceeded; the search reports it), but not
-        # when the request is preempted: the request that superseded it usually has the same
-        # structure (a nearby goal on the same map window) and takes the finished build
-        problem, build_time, source = self.compile(task, key, Budget(deadline))
+        problem, build_time, source = self.compile(task, key)
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         lbx, ubx = form.bounds(task)

@@ -26,7 +26,7 @@ from typing import Callable, Optional, Union
 
 import numpy as np
 
-from hopper_planner.errors import BudgetExceeded, TaskError
+from hopper_planner.errors import TaskError
 from hopper_planner.reachability import auto_knots, stance_travel
 from hopper_planner.solver import TryLimit
 from hopper_planner.task import Task, with_schedule
@@ -145,7 +145,7 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
     """Try the candidate schedules of `task` within its wall-time budget.
 
     `solve(concrete_task, deadline, limit)` returns a Plan (``plan.solver.success`` says
-    whether it may be used) or raises BudgetExceeded when it abandoned the build; an automatic schedule gives each try at most
+    whether it may be used); an automatic schedule gives each try at most
     ``schedule.max_iterations_per_try`` iterations, and none once it stalls
     (``stall_window``, ``stall_factor``), while other candidates wait. `stopped()` is
     true once the request was preempted. Returns the chosen plan (or the last failed one, or
@@ -188,15 +188,7 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
         last_try = tries >= s.max_tries or n == steps[-1]
         limit = (TryLimit(s.max_iterations_per_try, s.stall_window, s.stall_factor)
                  if s.is_auto and not last_try else None)
-        started = time.perf_counter()
-        try:
-            plan = solve(concrete, deadline, limit)
-        except BudgetExceeded:  # the build was abandoned at the deadline
-            spent = time.perf_counter() - started
-            report.attempts.append(Attempt(n, knots, SKIPPED, "solver.max_wall_time spent while "
-                                           f"building it (abandoned after {spent:.1f} s)",
-                                           build_time_s=spent))
-            continue
+        plan = solve(concrete, deadline, limit)
         st = plan.solver
         if st.build_time_s > 0.0:  # a fresh build (a cache hit reports 0)
             build_rate = st.build_time_s / _intervals(n, knots)

@@ -13,14 +13,15 @@ quaternion renormalised at every knot, from the task's initial state.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from hopper_planner import quaternion as Q
-from hopper_planner.budget import Budget
+from hopper_planner.errors import BudgetExceeded
 from hopper_planner.model import RobotModel
 from hopper_planner.plan import Plan
 from hopper_planner.options import SimulationOptions
@@ -46,6 +47,21 @@ class Trajectory:
 def piecewise_linear(t_knots: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Linear interpolation of knot values (N+1, d) at times t (M,) -> (M, d)."""
     return np.stack([np.interp(t, t_knots, values[:, i]) for i in range(values.shape[1])], -1)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How long a simulation may run: until `deadline` (a time.perf_counter() value) and
+    while `stop` (anything with is_set()) is not set; checked at every right-hand side."""
+
+    deadline: Optional[float] = None
+    stop: Any = None
+
+    def check(self) -> None:
+        if self.stop is not None and self.stop.is_set():
+            raise BudgetExceeded("stopped")
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise BudgetExceeded("time budget exceeded")
 
 
 def _cross(a: tuple, b: tuple) -> tuple:

@@ -23,8 +23,7 @@ import numpy as np
 from hopper_planner import quaternion as Q
 from hopper_planner.plan import Plan
 from hopper_planner.options import ValidationOptions
-from hopper_planner.budget import Budget
-from hopper_planner.simulation import Trajectory, hold, piecewise_linear, simulate, tilt
+from hopper_planner.simulation import Budget, Trajectory, hold, piecewise_linear, simulate, tilt
 from hopper_planner.task import Task
 
 _NORMAL_STEP = 1e-4  # m, central differences of the surface for its normal

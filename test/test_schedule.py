@@ -163,10 +163,9 @@ def test_a_concrete_schedule_is_checked_again():
 
 
 def test_a_build_the_remaining_budget_cannot_hold_is_not_started():
-    """A build past the deadline is abandoned (next test), but the time it took until then is
-    lost: after a failed try the search estimates the next build from the last one (seconds
-    per knot interval) and skips candidates that would overrun solver.max_wall_time, and says
-    why (no timing is asserted: the calls are)."""
+    """A build cannot be interrupted, so after a failed try the search estimates the next
+    build from the last one (seconds per knot interval) and skips candidates that would
+    overrun solver.max_wall_time, and says why (no timing is asserted: the calls are)."""
     import time
     from types import SimpleNamespace
 
@@ -191,28 +190,3 @@ def test_a_build_the_remaining_budget_cannot_hold_is_not_started():
     skipped = [a for a in report.attempts if a.outcome == SKIPPED]
     assert skipped and "is less than its build" in skipped[0].detail
     assert plan is not None and report.steps == 5     # the nearest miss is still reported
-
-
-def test_a_build_past_the_deadline_is_abandoned_and_nothing_is_kept(tmp_path):
-    """A build checks solver.max_wall_time after each constraint family and between the
-    families' derivatives: a 7 m hop's first candidate (a build of seconds) with half a second
-    is abandoned, the error says so, and no half-built problem is kept in memory or written to
-    the disk cache. A build asked to stop stops too."""
-    import threading
-
-    from hopper_planner.budget import Budget
-    from hopper_planner.errors import BudgetExceeded, SolveError
-    from hopper_planner.formulation import Formulation
-    from hopper_planner.planner import Planner
-    from hopper_planner.problem_cache import DiskCache
-
-    planner = Planner(cache_size=4, disk_cache=DiskCache(tmp_path, 10 ** 8))
-    with pytest.raises(SolveError, match=r"building it \(abandoned after") as error:
-        planner.plan(task_from_dict(flat_goal(7.0, solver={"max_wall_time": 0.5})))
-    assert "not tried" in str(error.value)
-    assert planner.cache_size == 4 and len(planner._cache) == 0
-    assert not list(tmp_path.iterdir())  # plan() wrote what was pending: nothing
-    stop = threading.Event()
-    stop.set()
-    with pytest.raises(BudgetExceeded, match="stopped"):
-        Formulation(load_task("gap"), Budget(stop=stop))

@@ -7,7 +7,7 @@ import pytest
 
 from hopper_planner.errors import BudgetExceeded
 from hopper_planner.planner import plan as make_plan
-from hopper_planner.budget import Budget
+from hopper_planner.simulation import Budget
 from hopper_planner.task import load_task
 from hopper_planner.validation import validate
 

@@ -20,7 +20,6 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from hopper_planner.budget import Budget
 from hopper_planner.formulation import (clearance, contact, dynamics, friction_cone, gaps, knots,
                                         limb, objective, orientation, terminal)
 from hopper_planner.formulation.context import NlpContext, Traced
@@ -63,10 +62,7 @@ class Formulation:
     functions (``functions``, :mod:`.derivatives`) and, when built here rather than restored
     from a :class:`Snapshot`, the knot quantities in ``nlp`` (an :class:`NlpContext`)."""
 
-    def __init__(self, task: Task, budget: Budget = Budget()):
-        """Build the NLP of `task`; BudgetExceeded when `budget` runs out (checked after each
-        constraint family and between the families' derivatives: a build is abandoned there,
-        not left to run past a deadline or a stop)."""
+    def __init__(self, task: Task):
         self.task = task
         self.phases = task.phases
         self.variables = Variables()
@@ -78,7 +74,6 @@ class Formulation:
             faces=TerrainFaces(task.terrain))
         self.nlp.knots = knots.declare(self.nlp)
         for _, build in FAMILIES:
-            budget.check()
             build(self.nlp)
         self.objective = self.nlp.objective
         self.gap_assignments = self.nlp.gaps
@@ -94,7 +89,7 @@ class Formulation:
         faces = self.nlp.faces
         self._pieces = derivative_pieces(self.variables.vector(), self.parameter_vector(),
                                          self.objective, self.constraints.vector(), outputs,
-                                         faces, self.constraints.groups(), budget)
+                                         faces, self.constraints.groups())
         self._batches = [call.spec() for call in faces.deferred]
         self.functions = NlpFunctions(self._pieces, self._batches, task.terrain)
 

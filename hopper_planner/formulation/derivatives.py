@@ -19,7 +19,6 @@ from typing import Any, Optional, Sequence
 
 import casadi as ca
 
-from hopper_planner.budget import Budget
 from hopper_planner.formulation.terrain_faces import (FaceBatch, FaceBatches, FaceEvaluation,
                                                       TerrainFaces, surrogates)
 from hopper_planner.terrain.base import Terrain
@@ -31,32 +30,24 @@ _HESS = (["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
 
 def lagrangian_hessian(x: ca.SX, lam_f: ca.SX, f: ca.SX, lam_g: ca.SX, g: ca.SX,
-                       groups: Sequence[Sequence[int]], budget: Budget = Budget()) -> ca.SX:
+                       groups: Sequence[Sequence[int]]) -> ca.SX:
     """∇²ₓ(λ_f f + λ_gᵀ g), summed over the constraint families' rows (`groups`: row indices
     of each family, covering g): the same matrix as one Hessian of the whole Lagrangian, but
     each family's graph is differentiated alone. Measured: obstacle 1.16 -> 0.80 s, somersault
-    1.80 -> 1.50 s, 8-12 % fewer instructions (the whole graph's colouring mixes families).
-    `budget` is checked between families (a build can be abandoned there)."""
+    1.80 -> 1.50 s, 8-12 % fewer instructions (the whole graph's colouring mixes families)."""
     hessian = ca.hessian(lam_f * f, x)[0]
     for rows in groups:
-        budget.check()
         rows = list(rows)
         hessian = hessian + ca.hessian(ca.dot(lam_g[rows], g[rows]), x)[0]
     return hessian
 
 
-def constraint_jacobian(g: ca.SX, x: ca.SX, groups: Sequence[Sequence[int]],
-                        budget: Budget = Budget()) -> ca.SX:
+def constraint_jacobian(g: ca.SX, x: ca.SX, groups: Sequence[Sequence[int]]) -> ca.SX:
     """∂g/∂x with each constraint family's rows (`groups`) differentiated alone and put back in
     g's row order: the same matrix as one Jacobian of g, for fewer seeds per family (the whole
-    graph's colouring mixes families, as in :func:`lagrangian_hessian`); `budget` is checked
-    between families."""
+    graph's colouring mixes families, as in :func:`lagrangian_hessian`)."""
     order = [i for rows in groups for i in rows]
-    blocks = []
-    for rows in groups:
-        budget.check()
-        blocks.append(ca.jacobian(g[list(rows)], x))
-    stacked = ca.vertcat(*blocks)
+    stacked = ca.vertcat(*[ca.jacobian(g[list(rows)], x) for rows in groups])
     position = [0] * len(order)
     for where, row in enumerate(order):
         position[row] = where
@@ -64,22 +55,21 @@ def constraint_jacobian(g: ca.SX, x: ca.SX, groups: Sequence[Sequence[int]],
 
 
 def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
-                      faces: TerrainFaces, groups: Optional[Sequence[Sequence[int]]] = None,
-                      budget: Budget = Budget()) -> dict[str, ca.Function]:
+                      faces: TerrainFaces,
+                      groups: Optional[Sequence[Sequence[int]]] = None) -> dict[str, ca.Function]:
     """SX Functions from which :class:`NlpFunctions` assembles the NLP; `outputs` are the knot
     quantities a plan is read from (SX, possibly holding face placeholders); `groups`: the row
-    indices of each constraint family (None: all rows as one); BudgetExceeded when `budget`
-    runs out between two families' derivatives."""
+    indices of each constraint family (None: all rows as one)."""
     f = f if isinstance(f, ca.SX) else ca.SX(f)
     outputs = [o if isinstance(o, ca.SX) else ca.SX(o) for o in outputs]
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
     groups = [range(g.shape[0])] if groups is None else groups
     if not faces.deferred:
-        hessian = lagrangian_hessian(x, lam_f, f, lam_g, g, groups, budget)
-        jacobian = constraint_jacobian(g, x, groups, budget)
+        hessian = lagrangian_hessian(x, lam_f, f, lam_g, g, groups)
         return {
             "fg": ca.Function("nlp_fg", [x, p], [f, g]),
-            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jacobian], *_JAC_G),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, constraint_jacobian(g, x, groups)],
+                                  *_JAC_G),
             "grad_f": ca.Function("nlp_grad_f", [x, p], [f, ca.gradient(f, x)], *_GRAD_F),
             "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
                                     [ca.triu(hessian)], *_HESS),
@@ -87,12 +77,11 @@ def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
         }
     placeholders, pbar, (t, dt, ddt), (first, second), points = surrogates(faces.deferred)
     sub = lambda e, by: ca.substitute(e, placeholders, by)  # noqa: E731
-    hessian = lagrangian_hessian(x, lam_f, sub(f, second), lam_g, sub(g, second), groups,
-                                 budget)
+    hessian = lagrangian_hessian(x, lam_f, sub(f, second), lam_g, sub(g, second), groups)
     out = {
         "plain_g": ca.Function("nlp_plain_g", [x, p, t], [sub(g, t)]),
         "jac": ca.Function("nlp_jac_surrogate", [x, p, pbar, t, dt],
-                           [sub(g, t), constraint_jacobian(sub(g, first), x, groups, budget)]),
+                           [sub(g, t), constraint_jacobian(sub(g, first), x, groups)]),
         "hess": ca.Function("nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
                             [ca.triu(hessian)]),
         "points": ca.Function("sample_points", [x, p], [points]),

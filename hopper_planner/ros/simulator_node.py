@@ -24,7 +24,7 @@ from hopper_planner.ros import outputs
 from hopper_planner.ros.stamped import StampedStore
 from hopper_planner.ros.worker import LatestWorker, Request
 from hopper_planner.task import Task, task_from_dict
-from hopper_planner.budget import Budget
+from hopper_planner.simulation import Budget
 from hopper_planner.validation import validate
 
 NODE = "simulator_node"

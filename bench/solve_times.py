@@ -3,7 +3,9 @@
     .venv/bin/python bench/solve_times.py [--repeats 10] [--out bench/solve_times.json]
 
 Build = formulation + CasADi/IPOPT set-up (once per problem structure); solve = one IPOPT run
-from the automatic initial guess on the compiled problem, repeated.
+from the automatic initial guess on the compiled problem, repeated; validate = the
+re-integration and every check of the first plan (hopper_planner.validation.validate, what
+the simulator node does per verdict), repeated.
 """
 from __future__ import annotations
 
@@ -18,7 +20,9 @@ import casadi
 
 from hopper_planner import resources
 from hopper_planner.planner import Planner
+from hopper_planner.schedule_search import concrete_task
 from hopper_planner.task import load_task
+from hopper_planner.validation import validate
 
 
 def bench_task(name: str, repeats: int) -> dict:
@@ -34,6 +38,11 @@ def bench_task(name: str, repeats: int) -> dict:
             raise SystemExit(f"{name}: solve failed: {plan.solver.message}")
         solves.append(plan.solver.solve_time_s)
         iterations.append(plan.solver.iterations)
+    validations, concrete = [], concrete_task(task, first)
+    for _ in range(repeats):
+        start = time.perf_counter()
+        verdict = validate(concrete, first, task.validation)
+        validations.append(time.perf_counter() - start)
     return {
         "task": name, "variables": first.solver.n_variables,
         "constraints": first.solver.n_constraints, "iterations": statistics.median(iterations),
@@ -41,6 +50,7 @@ def bench_task(name: str, repeats: int) -> dict:
         "median_solve_time_s": statistics.median(solves), "min_solve_time_s": min(solves),
         "max_solve_time_s": max(solves), "repeats": repeats,
         "max_violation": first.solver.max_violation, "success": first.solver.success,
+        "median_validate_time_s": statistics.median(validations), "feasible": verdict.feasible,
     }
 
 
@@ -52,13 +62,15 @@ def main() -> None:
     args = parser.parse_args()
     rows = [bench_task(name, args.repeats) for name in args.tasks]
     header = (f"{'task':12s} {'vars':>6s} {'cons':>6s} {'iter':>5s} {'build s':>8s} "
-              f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s}")
+              f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s} "
+              f"{'validate s':>10s} verdict")
     print(header)
     print("-" * len(header))
     for r in rows:
         print(f"{r['task']:12s} {r['variables']:6d} {r['constraints']:6d} {r['iterations']:5.0f} "
               f"{r['build_time_s']:8.3f} {r['median_solve_time_s']:15.3f} "
-              f"{r['min_solve_time_s']:7.3f} {r['max_solve_time_s']:7.3f} {r['max_violation']:9.2e}")
+              f"{r['min_solve_time_s']:7.3f} {r['max_solve_time_s']:7.3f} {r['max_violation']:9.2e} "
+              f"{r['median_validate_time_s']:10.3f} {'FEASIBLE' if r['feasible'] else 'INFEASIBLE'}")
     meta = {"python": platform.python_version(), "casadi": casadi.__version__,
             "machine": platform.machine(), "processor_count": __import__("os").cpu_count()}
     args.out.write_text(json.dumps({"meta": meta, "results": rows}, indent=1))

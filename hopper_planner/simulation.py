@@ -100,14 +100,19 @@ def rigid_body_rates(y: np.ndarray, force: tuple, torque: tuple, mass: float,
         (torque[2] - gyro[2]) / inertia[2]])
 
 
+def _constants(robot: RobotModel) -> tuple[float, tuple, float]:
+    """(mass, principal inertia (3,), gravity) as plain floats for rigid_body_rates."""
+    return (float(robot.mass), tuple(float(i) for i in robot.inertia_diagonal),
+            float(robot.gravity))
+
+
 def _lerp(a: np.ndarray, b: np.ndarray, s: float) -> tuple:
     return tuple(((1.0 - s) * a + s * b).tolist())
 
 
 def _rhs(robot: RobotModel, plan: Plan, knot: int, torque: TorqueModel,
          knot_torques: np.ndarray, budget: Budget = Budget()):
-    inertia = tuple(float(i) for i in robot.inertia_diagonal)
-    mass, gravity = float(robot.mass), float(robot.gravity)
+    mass, inertia, gravity = _constants(robot)
     t0, t1 = plan.t[knot], plan.t[knot + 1]
     f0, f1 = plan.force[knot], plan.force[knot + 1]
     p0, p1 = plan.foot[knot], plan.foot[knot + 1]
@@ -162,8 +167,7 @@ def hold(robot: RobotModel, trajectory: Trajectory, foot: np.ndarray, force: np.
     """Continue a simulated trajectory for `duration` seconds with the foot fixed at `foot`
     (3,) and the contact force held at `force` (3,), the torque about the simulated CoM: what
     happens after a plan that ends at rest, if the robot keeps pushing as it ended."""
-    inertia = tuple(float(i) for i in robot.inertia_diagonal)
-    mass, gravity = float(robot.mass), float(robot.gravity)
+    mass, inertia, gravity = _constants(robot)
     f = tuple(float(x) for x in force)
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:

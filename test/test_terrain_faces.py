@@ -91,19 +91,27 @@ class _InlineGrid(GridTerrain):
         return False
 
 
+def _whole_graph_derivatives(form, task, seed: int):
+    """At the task's guess perturbed by 0.01 (seeded): x0, p0, random multipliers λ, and the
+    Jacobian of the whole g and the upper triangle of ∇²(λᵀg), each differentiated at once (the
+    reference for the solver's pieces)."""
+    x, p, g = form.variables.vector(), form.parameter_vector(), form.constraints.vector()
+    rng = np.random.default_rng(seed)
+    x0 = build_initial_guess(form, task) + 0.01 * rng.standard_normal(form.variables.size)
+    p0 = form.parameter_values(task)
+    lam = rng.standard_normal(g.shape[0])
+    jac = ca.Function("j", [x, p], [ca.jacobian(g, x)])(x0, p0)
+    hess = ca.Function("h", [x, p], [ca.triu(ca.hessian(ca.dot(ca.DM(lam), g), x)[0])])(x0, p0)
+    return x0, p0, lam, jac, hess
+
+
 def _assert_same_nlp(batched, inline):
     """The batched NLP's g, Jacobian and Lagrangian Hessian equal the inline one's at a
     perturbed guess."""
     fb, fi = Formulation(batched), Formulation(inline)
     assert fb.functions.deferred and not fi.functions.deferred
-    x, p = fi.variables.vector(), fi.parameter_vector()
-    g = fi.constraints.vector()
-    rng = np.random.default_rng(1)
-    x0 = build_initial_guess(fi, inline) + 0.01 * rng.standard_normal(fi.variables.size)
-    p0 = fi.parameter_values(inline)
-    lam = rng.standard_normal(g.shape[0])
-    reference_jac = ca.Function("j", [x, p], [ca.jacobian(g, x)])(x0, p0)
-    reference_hess = ca.Function("h", [x, p], [ca.triu(ca.hessian(ca.dot(ca.DM(lam), g), x)[0])])(x0, p0)
+    x0, p0, lam, reference_jac, reference_hess = _whole_graph_derivatives(fi, inline, seed=1)
+    x, p, g = fi.variables.vector(), fi.parameter_vector(), fi.constraints.vector()
     g_b, jac_b = fb.functions.options["jac_g"](x0, p0)
     hess_b = fb.functions.options["hess_lag"](x0, p0, 1.0, lam)
     g_ref = ca.Function("g", [x, p], [g])(x0, p0)
@@ -192,13 +200,7 @@ def test_family_wise_derivatives_equal_the_whole_graphs():
     assert not form.functions.deferred
     groups = form.constraints.groups()
     assert len(groups) > 5 and any(rows != list(range(rows[0], rows[-1] + 1)) for rows in groups)
-    x, p, g = form.variables.vector(), form.parameter_vector(), form.constraints.vector()
-    rng = np.random.default_rng(5)
-    x0 = build_initial_guess(form, inline) + 0.01 * rng.standard_normal(form.variables.size)
-    p0 = form.parameter_values(inline)
-    lam = rng.standard_normal(g.shape[0])
-    jac = ca.Function("j", [x, p], [ca.jacobian(g, x)])(x0, p0)
-    hess = ca.Function("h", [x, p], [ca.triu(ca.hessian(ca.dot(ca.DM(lam), g), x)[0])])(x0, p0)
+    x0, p0, lam, jac, hess = _whole_graph_derivatives(form, inline, seed=5)
     _, jac_pieces = form.functions.options["jac_g"](x0, p0)
     hess_pieces = form.functions.options["hess_lag"](x0, p0, 0.0, lam)
     assert np.abs(np.asarray(ca.densify(jac))).max() > 1.0

@@ -19,6 +19,9 @@ planner_node:
     use_goal_orientation: false         # true: the final orientation equals the goal pose's
     quaternion_tolerance: 0.01          # |norm - 1| allowed in goal / odometry quaternions
     cache_size: 4                       # compiled NLPs kept (one per structure: maps of one window share one)
+    warm_start: true                    # a goal's or replan's solve starts from the latest plan's solution
+                                        # when its schedule has that plan's structure (else from the task's
+                                        # guess); one that fails is solved again from the guess
     max_preemptions: 3                  # progress guarantee: after this many solves in a row were stopped
                                         # by newer goals or maps, the running one finishes (0: each finishes)
     queues:                             # subscription queue depths (read-only, set at start-up)

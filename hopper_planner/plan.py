@@ -42,13 +42,15 @@ class SolverStats:
     objective: float = 0.0
     message: str = ""
     build_source: str = ""  # "built", "disk" (restored from the disk cache) or "memory"
+    warm_start: bool = False  # started from a previous plan's solution (Planner.plan warm_start)
 
     def summary(self) -> str:
         where = f" ({self.worst_constraint} at knot {self.worst_knot})" if self.worst_constraint else ""
         return (f"{'succeeded' if self.success else 'FAILED'}: {self.status}, "
                 f"{self.iterations} iterations, build {self.build_time_s:.3f} s"
                 + (f" ({self.build_source})" if self.build_source else "")
-                + f", solve {self.solve_time_s:.3f} s, max violation {self.max_violation:.2e}{where}")
+                + f", solve {self.solve_time_s:.3f} s" + (" (warm start)" if self.warm_start else "")
+                + f", max violation {self.max_violation:.2e}{where}")
 
 
 @dataclass

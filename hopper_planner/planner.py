@@ -103,7 +103,10 @@ class Planner:
         `warm_start`: a plan this one replans (the robot moved along it, the map or goal
         changed a little): a candidate schedule of its structure starts from its solution
         instead of the task's guess — half the iterations from a state 0.1 s along the
-        paper's plans (bench/latency.py). Other candidates start from the guess."""
+        paper's plans (bench/latency.py), and for a goal moved by up to 0.8 m
+        (docs/formulation.md "Warm starts"). If that solve fails, the candidate is solved
+        again from the guess in what is left of the budget. Other candidates start from the
+        guess."""
         try:
             return self._plan(task, stop, warm_start.solution if warm_start else None)
         finally:
@@ -138,12 +141,30 @@ class Planner:
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         lbx, ubx = form.bounds(task)
+        params = form.parameter_values(task)
         if warm is not None and warm[0] == key and warm[1].shape == lbx.shape:
             x0 = np.clip(warm[1], lbx, ubx)  # the new goal's bounds (c) hold from the start
+            outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit)
+            plan = extract_plan(form, task, outcome, build_time, source)
+            plan.solver.warm_start = True
+            if plan.solver.success or (stop is not None and stop.is_set()) or (
+                    deadline is not None and time.perf_counter() >= deadline):
+                plan.solution = (key, outcome.x)
+                return plan
+            # a warm start that fails is no verdict on the task: the guess gets its turn in
+            # what is left of the budget (the iterations and time of both are reported)
+            first = plan.solver
         else:
-            x0 = build_initial_guess(form, task)
-        outcome = problem.solve(x0, form.parameter_values(task), lbx, ubx, stop, deadline, limit)
+            first = None
+        outcome = problem.solve(build_initial_guess(form, task), params, lbx, ubx, stop,
+                                deadline, limit)
         plan = extract_plan(form, task, outcome, build_time, source)
+        if first is not None:
+            st = plan.solver
+            st.iterations += first.iterations
+            st.solve_time_s += first.solve_time_s
+            st.message += (f" (from the task's guess, after the warm start from the previous "
+                           f"plan failed: {first.message})")
         plan.solution = (key, outcome.x)
         return plan
 

@@ -225,3 +225,45 @@ def test_a_replan_from_along_the_plan_starts_from_its_solution(solved, planner):
     other = with_schedule(moved, 3, 8)                       # another structure
     assert planner.plan(other, warm_start=plan).solver.iterations == \
         planner.plan(other).solver.iterations
+
+
+@pytest.mark.parametrize("name", ["obstacle", "somersault"])
+def test_a_nudged_goal_starts_from_the_previous_plan(solved, planner, name):
+    """Warm start for a new goal (issue 10): the goal 0.1 m further along y, solved from the
+    previous plan's solution, reaches the new goal in fewer iterations than from the task's
+    guess (obstacle 7 vs 11, somersault 6 vs 18 measured) and says it was warm."""
+    import dataclasses
+
+    from hopper_planner.schedule_search import concrete_task
+
+    task, plan = solved[name]
+    task = concrete_task(task, plan)
+    goal = np.asarray(task.goal.com) + [0.0, 0.1, 0.0]
+    nudged = task.replace(goal=dataclasses.replace(task.goal, com=tuple(goal)))
+    cold = planner.plan(nudged)
+    warm = planner.plan(nudged, warm_start=plan)
+    assert cold.solver.success and warm.solver.success, warm.solver.message
+    assert warm.solver.warm_start and not cold.solver.warm_start
+    assert np.allclose(warm.com[-1], goal, atol=1e-9)
+    assert warm.solver.iterations < cold.solver.iterations
+
+
+def test_a_warm_start_that_fails_is_solved_again_from_the_guess(solved, planner):
+    """A warm start is no verdict on the task: when the solve from the previous solution
+    fails (here: a solution of NaN, IPOPT's Invalid_Number_Detected), the same schedule is
+    solved from the task's guess within the budget, and the message says what happened."""
+    import copy
+
+    from hopper_planner.schedule_search import concrete_task
+
+    task, plan = solved["obstacle"]
+    task = concrete_task(task, plan)
+    broken = copy.copy(plan)
+    key, x = plan.solution
+    broken.solution = (key, np.full_like(x, np.nan))
+    again = planner.plan(task, warm_start=broken)
+    assert again.solver.success, again.solver.message
+    assert not again.solver.warm_start
+    assert "after the warm start from the previous plan failed" in again.solver.message
+    assert "Invalid_Number_Detected" in again.solver.message
+    assert np.all(np.isfinite(again.com)) and np.allclose(again.com[-1], task.goal.com, atol=1e-9)

@@ -155,12 +155,14 @@ def test_invalid_parameter_is_refused_with_a_reason(system):
 
 def test_an_identical_map_costs_nothing_and_the_status_names_the_map_used(system):
     """The same map republished: the map in use is kept; the same goal again is answered by
-    the plan already published; a nudged goal is solved on the compiled problem (build 0)
-    and its status names the map stamp it planned on."""
+    the plan already published; a nudged goal is solved on the compiled problem (build 0),
+    starting from the published plan's solution (warm_start), and its status names the map
+    stamp it planned on; with the parameter warm_start off, the next one starts cold."""
     planner, _, client = system
     grid = scenario_grid("obstacle", 0.02, (-0.66, 0.66), (-2.2, 1.7))  # a window of its own
     finals = []
-    for x in (0.0, 0.0, 0.02):
+
+    def goal_on_the_map(x: float) -> None:
         stamp, kept = planner._grid_stamp, planner._grid
         client.send_map(grid)
         assert wait_for(lambda: planner._grid_stamp != stamp, 10.0)
@@ -171,12 +173,21 @@ def test_an_identical_map_costs_nothing_and_the_status_names_the_map_used(system
         assert wait_for(lambda: any(s.get("state") in ("succeeded", "failed", "ignored")
                                     for s in client.states()[start:]), TIMEOUT), client.states()
         finals.append(client.states()[-1])
-    first, again, nudged = finals
+
+    for x in (0.0, 0.0, 0.02):
+        goal_on_the_map(x)
+    with parameter_for_test(planner, "warm_start", False):
+        goal_on_the_map(0.04)
+    first, again, nudged, cold = finals
     assert first["state"] == "succeeded" and float(first["build_time_s"]) > 0.0, first
+    assert first["warm_start"] == "false"                        # a new window: nothing to start from
     assert again["state"] == "ignored" and again["plan_stamp"] == first["plan_stamp"], again
     assert nudged["state"] == "succeeded", nudged
     assert float(nudged["build_time_s"]) == 0.0                  # republished: nothing rebuilt
-    assert nudged["map_stamp"] == planner._grid_stamp != first["map_stamp"]
+    assert nudged["warm_start"] == "true", nudged
+    assert cold["state"] == "succeeded" and cold["warm_start"] == "false", cold
+    # each status names the map stamp it planned on (republished: a new stamp each time)
+    assert cold["map_stamp"] == planner._grid_stamp != nudged["map_stamp"] != first["map_stamp"]
 
 
 def test_gap_in_a_height_map_is_found_and_leapt(system):

@@ -67,6 +67,9 @@ DESCRIPTIONS = {
     "verdict_topic": "the simulator's verdict topic, recorded with the plans when record_dir is set",
     "plan_dense_topic": "topic of the planner's dense plan, compared with the re-integrated motion",
     "dense": "~/plan_dense: rate (Hz) at which the plan is sampled between knots",
+    "warm_start": "true: a goal's or replan's solve starts from the latest plan's solution when "
+                  "its schedule has that plan's structure (else from the task's guess); a warm "
+                  "solve that fails is solved again from the guess",
     "replan": "replanning the latest goal: on_odometry (from each accepted odometry), on_map "
               "(on each new height map), at most max_rate (Hz) replans a second, the latest "
               "input winning",

@@ -89,7 +89,7 @@ class Inputs:
     goal_stamp: str                  # header stamp of the goal pose, echoed in its statuses
     start_stamp: Optional[tuple[int, int]] = None  # (sec, nanosec) of the odometry start
     goal_time: tuple[int, int] = (0, 0)            # (sec, nanosec) of the goal pose
-    warm: Optional[Plan] = None      # a replan starts from the plan it replans (same structure)
+    warm: Optional[Plan] = None      # the latest plan, to start from (warm_start; same structure)
 
     def same_request(self, other: "Inputs") -> bool:
         """Whether `other` asks for exactly this plan (same goal, start, map and settings)."""
@@ -134,7 +134,7 @@ class PlannerNode(common.SettingsNode):
         self._published: Optional[tuple[Request, Inputs, str]] = None  # last plan: its plan stamp
         self._recent_plan_ns: deque[int] = deque(maxlen=outputs.PLANS_REMEMBERED)  # stamps given (ns)
         self._replan_due: Optional[str] = None   # why the latest goal should be replanned
-        self._last_plan: Optional[Plan] = None   # the latest published (a replan's warm start)
+        self._last_plan: Optional[Plan] = None   # the latest published (warm start of the next)
         self._last_replan_ns: Optional[int] = None
         self._replan_timer = self.create_timer(REPLAN_CHECK_PERIOD, self._on_replan_timer)
         latched = common.latched()
@@ -304,7 +304,7 @@ class PlannerNode(common.SettingsNode):
             inputs = replace(base, settings=settings, grid=self._grid, grid_stamp=self._grid_stamp,
                              start=self._start, start_stamp=(self._odometry_stamp
                                                             if self._start is not None else None),
-                             warm=self._last_plan)
+                             warm=self._warm(settings))
             if base.same_request(inputs):
                 return  # nothing it depends on moved
             self._last_replan_ns = now
@@ -351,6 +351,11 @@ class PlannerNode(common.SettingsNode):
             if settings["replan.on_odometry"]:
                 self._replan_due = "odometry {}.{:09d}".format(*stamp)
 
+    def _warm(self, settings: Settings) -> Optional[Plan]:
+        """The plan a new request starts from (``warm_start``; the planner uses it only for a
+        schedule of its structure, else the task's guess). Called under the lock."""
+        return self._last_plan if settings["warm_start"] else None
+
     def _on_goal(self, msg: PoseStamped) -> None:
         if self._inactive("goal"):
             return
@@ -370,7 +375,7 @@ class PlannerNode(common.SettingsNode):
         with self._lock:
             inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start,
                             goal_stamp, self._odometry_stamp if self._start is not None else None,
-                            conv.stamp_key(msg.header.stamp))
+                            conv.stamp_key(msg.header.stamp), self._warm(settings))
             active = self._active
             published = self._published
         if active is not None and not active[0].stop.is_set() and active[1].same_request(inputs):
@@ -463,6 +468,7 @@ class PlannerNode(common.SettingsNode):
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
                   "build_source": stats.build_source,
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
+                  "warm_start": "true" if stats.warm_start else "false",
                   "max_violation": f"{stats.max_violation:.3g}"}
         if plan.schedule is not None:
             report = plan.schedule

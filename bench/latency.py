@@ -10,7 +10,8 @@ at its start, so a node that used it again would show "disk" builds after repeat
 - ``first goal``: the first goal after start, on a new 2 cm ridge map (the obstacle task's
   0.55 m ridge as a PointCloud2);
 - ``second goal, same map``: another goal (0.1 m further) on that map (the crop window, snapped
-  to height_map.crop_quantum, stays: the same structure);
+  to height_map.crop_quantum, stays: the same structure; the node starts it from the first
+  goal's plan, parameter warm_start);
 - ``new map, same size``: a 0.45 m ridge on the same window, the same goal;
 - ``new map, other size``: a map 0.4 m wider (another window: another structure);
 - ``replan 0.1 s along``: replan.on_odometry on; an Odometry with the current plan's state
@@ -18,7 +19,8 @@ at its start, so a node that used it again would show "disk" builds after repeat
   is odometry -> plan stamped with it. The node starts the replan from the replanned plan's
   solution (warm start).
 Latency = publish of the input -> arrival of ~/plan here; build and solve are the node's own
-status values (build_source says memory, disk or built).
+status values (build_source says memory, disk or built; warm: how many of the runs started
+from the previous plan's solution).
 """
 from __future__ import annotations
 
@@ -151,7 +153,8 @@ def measure(client: Client, send) -> dict[str, Any]:
             "build_s": float(final.get("build_time_s", "nan")),
             "solve_s": float(final.get("solve_time_s", "nan")),
             "iterations": int(final.get("iterations", "-1")),
-            "build_source": final.get("build_source", "")}
+            "build_source": final.get("build_source", ""),
+            "warm_start": final.get("warm_start", "") == "true"}
 
 
 def send_goal(client: Client, y: float) -> None:
@@ -243,7 +246,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "build_median_s": statistics.median(pick("build_s")),
             "solve_median_s": statistics.median(pick("solve_s")),
             "iterations_median": statistics.median(pick("iterations")),
-            "build_sources": sorted(set(pick("build_source")))}
+            "build_sources": sorted(set(pick("build_source"))),
+            "warm_starts": sum(pick("warm_start"))}
 
 
 def main() -> None:
@@ -262,14 +266,15 @@ def main() -> None:
         later = [r[case] for r in runs[1:]] if len(runs) > 1 else [runs[0][case]]
         table[case + (", processes 2+" if len(runs) > 1 else "")] = summarise(later)
     print(f"{'case':44s} {'ok':>5s} {'median s':>9s} {'max s':>7s} {'build s':>8s} "
-          f"{'solve s':>8s} {'iter':>5s}  source")
+          f"{'solve s':>8s} {'iter':>5s} {'warm':>5s}  source")
     for name, row in table.items():
         if not row.get("ok"):
             print(f"{name:44s} {row.get('ok', 0)}/{row['runs']}  no plan")
             continue
         print(f"{name:44s} {row['ok']}/{row['runs']:<3d} {row['latency_median_s']:9.3f} "
               f"{row['latency_max_s']:7.3f} {row['build_median_s']:8.3f} "
-              f"{row['solve_median_s']:8.3f} {row['iterations_median']:5.0f}  "
+              f"{row['solve_median_s']:8.3f} {row['iterations_median']:5.0f} "
+              f"{row['warm_starts']:>2d}/{row['ok']:<2d}  "
               f"{','.join(row['build_sources'])}")
     args.json.write_text(json.dumps({"cases": table, "runs": runs}, indent=1))
     print(f"written {args.json}")

@@ -17,6 +17,7 @@ import numpy as np
 
 from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError, SolveError
+from hopper_planner.initial_guess import plan_fits
 from hopper_planner.plan import Plan, load_plan
 from hopper_planner.planner import Planner
 from hopper_planner.schedule_search import concrete_task
@@ -158,6 +159,9 @@ def plan_main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--bag", type=Path, metavar="DIR",
                         help="record the plan's messages, as planner_node publishes them (and the "
                              "verdict with --validate), as a rosbag2 MCAP bag in the new folder DIR")
+    parser.add_argument("--warm-start", type=Path, metavar="PLAN.json",
+                        help="start from this plan's knots (a plan of the same schedule, e.g. "
+                             "--out of a nearby goal) instead of the task's guess")
     parser.add_argument("--export-height-map", type=Path, metavar="FILE.npy",
                         help="write the task's terrain as a gridded height map and exit")
     parser.add_argument("--resolution", type=float, default=0.05,
@@ -194,13 +198,17 @@ def _plan_and_report(parser: argparse.ArgumentParser, args: argparse.Namespace,
         if args.export_height_map:
             print(export_height_map(task, args.export_height_map, args.resolution))
             return 0
-        plan = planner.plan(task, store=False)
+        warm = load_plan(args.warm_start) if args.warm_start is not None else None
+        plan = planner.plan(task, store=False, warm_start=warm)
         task = concrete_task(task, plan)
     except SolveError as error:
         return _fail(parser.prog, f"no feasible plan: {error}", 1)
     except HopperPlannerError as error:
         return _fail(parser.prog, str(error), 2)
     print(summary(task, plan), flush=True)
+    if warm is not None and not plan.solver.warm_start:
+        print(f"--warm-start {args.warm_start}: not used ("
+              + (plan_fits(task, warm) or "its solve failed; solved from the task's guess") + ")")
     if plan.schedule is not None:
         print(plan.schedule.summary())
     if args.out:

@@ -8,12 +8,15 @@ constant rate towards each orientation target, and forces carrying the weight.
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 
 from hopper_planner import quaternion as Q
 from hopper_planner.formulation import Formulation, GapAssignment, assign_gaps
+from hopper_planner.errors import TaskError
 from hopper_planner.guess_dynamics import cone_gains, consistent_com
+from hopper_planner.plan import Plan
 from hopper_planner.task import Task
 from hopper_planner.terrain.section import section
 
@@ -158,6 +161,17 @@ def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
         riding = com[span] + leg
         foot[span] = (riding + (1.0 - s)[:, None] * (a - riding[0])[None, :]
                       + s[:, None] * (b - riding[-1])[None, :])
+    return _pack(form, t, com, quats, foot, force, dt, stations)
+
+
+def _pack(form: Formulation, t: Task, com: np.ndarray, quats: np.ndarray, foot: np.ndarray,
+          force: np.ndarray, dt: np.ndarray, stations: np.ndarray) -> np.ndarray:
+    """The vector x of knot arrays — com, quats (N+1, 4; consecutive ones in one hemisphere),
+    foot, force (N+1, 3), dt (N,), stations (steps, 3): the contact locations — with the
+    NLP's own variables derived from them: β by the inverse Cayley map of each increment
+    (eq. 15), γ from the forces in the terrain frames at the stations (eq. 4), the limb
+    velocities from the flight foot's motion."""
+    ph = t.phases
     alpha = Q.multiply(Q.conjugate(quats[:-1]), quats[1:])
     beta = Q.cayley_inverse(alpha)
     contact = list(ph.contact_set)
@@ -169,6 +183,37 @@ def build_initial_guess(form: Formulation, t: Task) -> np.ndarray:
         "limb_velocity": np.array([(foot[k + 1] - foot[k]) / dt[k]
                                    for k in ph.flight_intervals]).reshape(-1, 3),
     })
+
+
+def plan_fits(t: Task, plan: Plan) -> Optional[str]:
+    """None when `plan`'s knots can start task `t`'s NLP (as many knots, contact at the same
+    knots), else why not."""
+    ph = t.phases
+    if plan.n_knots != ph.n_knots:
+        return f"the plan has {plan.n_knots} knots, the task's schedule {ph.n_knots}"
+    if not np.array_equal(np.asarray(plan.contact, bool), np.asarray(ph.in_contact(), bool)):
+        return "the plan's contact knots are not the task's schedule's"
+    return None
+
+
+def guess_from_plan(form: Formulation, t: Task, plan: Plan) -> np.ndarray:
+    """The vector x of a plan's knots (a plan file: a warm start across processes), for task
+    `t` of the same schedule (:func:`plan_fits`); the start and goal are the new task's bounds
+    (the planner clips x into them). Raises TaskError when the plan does not fit."""
+    why = plan_fits(t, plan)
+    if why is not None:
+        raise TaskError("warm_start", why)
+    ph = t.phases
+    quats = np.asarray(plan.quat_wxyz, float).copy()
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    for i in range(1, quats.shape[0]):  # keep consecutive quaternions in one hemisphere
+        if np.dot(quats[i], quats[i - 1]) < 0.0:
+            quats[i] = -quats[i]
+    foot = np.asarray(plan.foot, float)
+    stations = np.array([foot[phase.start] for phase in ph.phases if phase.kind == "contact"])
+    dt = np.clip(np.diff(plan.t), t.schedule.dt_min, t.schedule.dt_max)
+    return _pack(form, t, np.asarray(plan.com, float), quats, foot,
+                 np.asarray(plan.force, float), dt, stations)
 
 
 def _terrain_frames(t: Task, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

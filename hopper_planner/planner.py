@@ -11,7 +11,7 @@ from hopper_planner import integrators as I
 from hopper_planner.formulation import Formulation, assign_gaps
 from hopper_planner.formulation import terminal
 from hopper_planner.formulation.objective import is_feasibility_problem
-from hopper_planner.initial_guess import build_initial_guess
+from hopper_planner.initial_guess import build_initial_guess, guess_from_plan, plan_fits
 from hopper_planner.lru import LruCache
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.problem_cache import DiskCache
@@ -108,13 +108,12 @@ class Planner:
         again from the guess in what is left of the budget. Other candidates start from the
         guess."""
         try:
-            return self._plan(task, stop, warm_start.solution if warm_start else None)
+            return self._plan(task, stop, warm_start)
         finally:
             if store:
                 self.store_pending()
 
-    def _plan(self, task: Task, stop: Optional[StopFlag],
-              warm: Optional[tuple[str, np.ndarray]]) -> Plan:
+    def _plan(self, task: Task, stop: Optional[StopFlag], warm: Optional[Plan]) -> Plan:
         plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
             t, stop, deadline, limit, warm), lambda: stop is not None and stop.is_set())
         if plan is None:
@@ -133,17 +132,19 @@ class Planner:
 
     def plan_schedule(self, task: Task, stop: Optional[StopFlag] = None,
                       deadline: Optional[float] = None, limit: Optional[TryLimit] = None,
-                      warm: Optional[tuple[str, np.ndarray]] = None) -> Plan:
+                      warm: Optional[Plan] = None) -> Plan:
         """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`;
-        from `warm`'s solution when it is of this structure (``(key, x)``)."""
+        from `warm`'s solution when it is of this structure, or from its knots when it was read
+        from a file (no solution vector) and has this schedule's knots."""
         key = structure_key(task)
         problem, build_time, source = self.compile(task, key)
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         lbx, ubx = form.bounds(task)
         params = form.parameter_values(task)
-        if warm is not None and warm[0] == key and warm[1].shape == lbx.shape:
-            x0 = np.clip(warm[1], lbx, ubx)  # the new goal's bounds (c) hold from the start
+        x_warm = _warm_vector(form, task, key, warm)
+        if x_warm is not None and x_warm.shape == lbx.shape:
+            x0 = np.clip(x_warm, lbx, ubx)  # the new goal's bounds (c) hold from the start
             outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit)
             plan = extract_plan(form, task, outcome, build_time, source)
             plan.solver.warm_start = True
@@ -167,6 +168,18 @@ class Planner:
                            f"plan failed: {first.message})")
         plan.solution = (key, outcome.x)
         return plan
+
+
+def _warm_vector(form: Formulation, task: Task, key: str, warm: Optional[Plan]
+                 ) -> Optional[np.ndarray]:
+    """The vector a solve of structure `key` may start from: `warm`'s solution when it is of
+    that structure; for a plan without one (read from a file) its knots, when they fit the
+    schedule; else None (the task's guess)."""
+    if warm is None:
+        return None
+    if warm.solution is not None:
+        return warm.solution[1] if warm.solution[0] == key else None
+    return guess_from_plan(form, task, warm) if plan_fits(task, warm) is None else None
 
 
 def extract_plan(form: Formulation, task: Task, outcome, build_time: float,

@@ -158,3 +158,31 @@ def test_hopper_plan_leaves_its_problem_in_the_disk_cache_for_the_next_process(t
     second = _run("hopper-plan", "gap", env=env)
     assert second.returncode == 0, second.stdout + second.stderr
     assert "(disk)" in second.stdout, second.stdout
+
+
+def test_hopper_plan_warm_starts_from_a_plan_file_and_says_when_it_cannot(tmp_path):
+    """--warm-start PLAN.json: a nudged goal starts from the plan's knots (the summary says
+    "warm start"); a plan of another schedule is not used, and the output says why; a file
+    that is no plan is refused before anything is solved."""
+    import yaml
+
+    from hopper_planner import resources
+
+    plan = tmp_path / "obstacle.json"
+    assert _run("hopper-plan", "obstacle", "--out", plan).returncode == 0
+    data = resources.load_yaml(resources.task_path("obstacle"))
+    data["goal"]["com"][1] += 0.1
+    nudged = tmp_path / "nudged.yaml"
+    nudged.write_text(yaml.safe_dump(data))
+    warm = _run("hopper-plan", nudged, "--warm-start", plan)
+    assert warm.returncode == 0, warm.stdout + warm.stderr
+    assert "(warm start)" in warm.stdout and "not used" not in warm.stdout, warm.stdout
+    other = _run("hopper-plan", TASKS / "wall_swing.yaml", "--warm-start", plan)
+    assert other.returncode == 0, other.stdout + other.stderr
+    assert "not used (the plan has 51 knots, the task's schedule 31)" in other.stdout
+    assert "(warm start)" not in other.stdout
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    refused = _run("hopper-plan", nudged, "--warm-start", bad)
+    assert refused.returncode == 2 and "a plan file needs the keys" in refused.stderr
+    assert "solver" not in refused.stdout and "Traceback" not in refused.stderr

@@ -18,8 +18,8 @@ from hopper_planner.problem_cache import DiskCache
 from hopper_planner.schema import to_dict
 from hopper_planner.solver import STALLED_STATUS, CompiledProblem, StopFlag, TryLimit
 from hopper_planner.errors import SolveError, TaskError
-from hopper_planner.schedule_search import search
-from hopper_planner.task import Task
+from hopper_planner.schedule_search import candidate_knots, search
+from hopper_planner.task import Task, with_schedule
 
 
 def structure_key(task: Task) -> str:
@@ -105,8 +105,8 @@ class Planner:
         instead of the task's guess — half the iterations from a state 0.1 s along the
         paper's plans (bench/latency.py), and for a goal moved by up to 0.8 m
         (docs/formulation.md "Warm starts"). If that solve fails, the candidate is solved
-        again from the guess in what is left of the budget. Other candidates start from the
-        guess."""
+        again from the guess in what is left of the budget. An automatic schedule tries the
+        warm plan's step count first; other candidates start from the guess."""
         try:
             return self._plan(task, stop, warm_start)
         finally:
@@ -115,7 +115,8 @@ class Planner:
 
     def _plan(self, task: Task, stop: Optional[StopFlag], warm: Optional[Plan]) -> Plan:
         plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
-            t, stop, deadline, limit, warm), lambda: stop is not None and stop.is_set())
+            t, stop, deadline, limit, warm), lambda: stop is not None and stop.is_set(),
+            prefer=_preferred_steps(task, warm))
         if plan is None:
             refused = [a for a in report.attempts if a.error is not None]
             tried = "; ".join(a.line() for a in report.attempts)
@@ -168,6 +169,27 @@ class Planner:
                            f"plan failed: {first.message})")
         plan.solution = (key, outcome.x)
         return plan
+
+
+def _preferred_steps(task: Task, warm: Optional[Plan]) -> Optional[int]:
+    """The step count of `warm` (its schedule report, or a plan file's record) when the
+    candidate of that count would start from it (same structure, or a file plan's knots fit),
+    for the automatic schedule to try first; else None."""
+    schedule = None if warm is None else warm.schedule
+    steps = schedule.get("steps") if isinstance(schedule, dict) else getattr(schedule, "steps",
+                                                                               None)
+    if not isinstance(steps, int) or not task.schedule.is_auto:
+        return None
+    knots = candidate_knots(task, steps)
+    try:
+        concrete = with_schedule(task, steps, knots) if knots is not None else None
+    except TaskError:
+        return None
+    if concrete is None:
+        return None
+    if warm.solution is not None:
+        return steps if structure_key(concrete) == warm.solution[0] else None
+    return steps if plan_fits(concrete, warm) is None else None
 
 
 def _warm_vector(form: Formulation, task: Task, key: str, warm: Optional[Plan]

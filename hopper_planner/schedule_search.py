@@ -9,7 +9,8 @@ from the task:
 - a nominal count from the distance at ``schedule.nominal_hop_length`` per flight;
 - knots per phase: ``nominal_knots_per_phase``, more where a flight must turn through a large
   angle (each flight interval turning at most ``turn_utilisation`` x ``max_turn_per_interval``).
-Candidates are tried nominal first, then one more, one fewer, two more, ... within
+Candidates are tried nominal first (or, for a warm start, the step count of the plan it starts
+from), then one more, one fewer, two more, ... within
 ``[fewest, max_steps]``; each is prechecked (and refused with the reason), then solved with
 what is left of ``solver.max_wall_time``, which covers every try and build, for at most
 ``schedule.max_tries`` solves (each but the last cut at ``max_iterations_per_try``, or
@@ -135,14 +136,25 @@ def candidate_steps(task: Task) -> tuple[list[int], str]:
     return [n for n in order if low <= n <= s.max_steps], reason
 
 
+def candidate_knots(task: Task, steps: int) -> Optional[Union[int, tuple[int, ...]]]:
+    """Knots per phase of the candidate with `steps` contact phases (None: no count up to
+    max_knots_per_phase turns fast enough)."""
+    s = task.schedule
+    knots = s.knots_per_phase if s.knots_per_phase != "auto" else auto_knots(task, steps)
+    return tuple(knots) if isinstance(knots, list) else knots
+
+
 def _intervals(steps: int, knots: Union[int, tuple[int, ...]]) -> int:
     """Knot intervals of a schedule: 2 steps - 1 phases of `knots` intervals each."""
     return sum(knots) if isinstance(knots, tuple) else (2 * steps - 1) * knots
 
 
 def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
-           stopped: Callable[[], bool]) -> tuple[Optional[object], ScheduleReport]:
-    """Try the candidate schedules of `task` within its wall-time budget.
+           stopped: Callable[[], bool], prefer: Optional[int] = None
+           ) -> tuple[Optional[object], ScheduleReport]:
+    """Try the candidate schedules of `task` within its wall-time budget; `prefer`: a step
+    count tried first when it is a candidate (that of the plan a warm start comes from: its
+    structure is compiled and its solution close, where the nominal count may need a build).
 
     `solve(concrete_task, deadline, limit)` returns a Plan (``plan.solver.success`` says
     whether it may be used); an automatic schedule gives each try at most
@@ -154,13 +166,15 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
     s = task.schedule
     deadline = time.perf_counter() + task.solver.max_wall_time
     steps, reason = candidate_steps(task)
+    if prefer is not None and prefer in steps and steps[0] != prefer:
+        steps = [prefer] + [n for n in steps if n != prefer]
+        reason += f"; but {prefer} before them: the plan it starts from has {prefer}"
     report = ScheduleReport(automatic=s.is_auto, reason=reason)
     failed: list[tuple[object, int, int]] = []
     tries = 0
     build_rate = None  # seconds of build per knot interval, from the last build
     for n in steps:
-        knots = s.knots_per_phase if s.knots_per_phase != "auto" else auto_knots(task, n)
-        knots = tuple(knots) if isinstance(knots, list) else knots
+        knots = candidate_knots(task, n)
         if knots is None:
             report.attempts.append(Attempt(n, None, REFUSED, "no knots_per_phase up to "
                                            f"max_knots_per_phase ({s.max_knots_per_phase}) "

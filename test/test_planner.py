@@ -305,3 +305,32 @@ def test_a_plan_read_from_a_file_warm_starts_a_nudged_goal(solved, planner, tmp_
     assert not planner.plan(other, warm_start=loaded).solver.warm_start
     with pytest.raises(TaskError, match="knots"):
         guess_from_plan(planner.compile(other)[0].form, other, loaded)
+
+
+def test_a_warm_start_tries_its_plans_step_count_first(planner):
+    """A nearby goal whose nominal step count differs from the plan it starts from: the
+    automatic schedule tries the plan's count first (compiled, and its solution is close)
+    and plans warm with it. Measured: 1.1 m plan with 3 steps (its 2-step try stalls); the
+    goal at 1.0 m (nominal 2) then plans in 5 iterations with 3 steps, against a stalled
+    2-step try (32 iterations) and 9 more from the guess."""
+    import dataclasses
+
+    from hopper_planner.task import task_from_dict
+
+    data = {"initial": {"com": [0.0, 0.0, 1.1], "velocity": [0.0, 0.0, 0.0],
+                        "orientation": [1.0, 0.0, 0.0, 0.0], "angular_velocity": [0.0, 0.0, 0.0]},
+            "goal": {"com": [0.0, 1.1, 1.1], "rest": True},
+            "terrain": {"ground_height": 0.0, "features": []}}
+    task = task_from_dict(data, name="flat_hop")
+    first = planner.plan(task)
+    assert first.solver.success and first.schedule.steps == 3, first.schedule.summary()
+    nearer = task.replace(goal=dataclasses.replace(task.goal, com=(0.0, 1.0, 1.1)))
+    cold = planner.plan(nearer)
+    assert cold.schedule.attempts[0].steps == 2                   # the nominal count
+    warm = planner.plan(nearer, warm_start=first)
+    report = warm.schedule
+    assert [a.steps for a in report.attempts][:1] == [3], report.summary()
+    assert "the plan it starts from has 3" in report.reason
+    assert warm.solver.success and warm.solver.warm_start, warm.solver.message
+    assert len([a for a in report.attempts if a.outcome in ("chosen", "failed")]) == 1
+    assert np.allclose(warm.com[-1], [0.0, 1.0, 1.1], atol=1e-9)

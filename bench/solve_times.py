@@ -5,7 +5,10 @@
 Build = formulation + CasADi/IPOPT set-up (once per problem structure); solve = one IPOPT run
 from the automatic initial guess on the compiled problem, repeated; validate = the
 re-integration and every check of the first plan (hopper_planner.validation.validate, what
-the simulator node does per verdict), repeated.
+the simulator node does per verdict), repeated; replan = a solve from the first plan's state
+REPLAN_ALONG s into it (hopper_planner.dense.start_along), warm-started from that plan
+(Planner.plan's warm_start, what planner_node does), repeated, with its iterations against
+the same replan from the guess.
 """
 from __future__ import annotations
 
@@ -18,11 +21,14 @@ from pathlib import Path
 
 import casadi
 
-from hopper_planner import resources
+from hopper_planner import dense, resources
 from hopper_planner.planner import Planner
 from hopper_planner.schedule_search import concrete_task
 from hopper_planner.task import load_task
 from hopper_planner.validation import validate
+
+
+REPLAN_ALONG = 0.1  # s: the robot's progress along the plan before it replans (issue 10)
 
 
 def bench_task(name: str, repeats: int) -> dict:
@@ -43,6 +49,11 @@ def bench_task(name: str, repeats: int) -> dict:
         start = time.perf_counter()
         verdict = validate(concrete, first, task.validation)
         validations.append(time.perf_counter() - start)
+    moved = dense.start_along(concrete, first, REPLAN_ALONG)
+    replans = [planner.plan(moved, warm_start=first) for _ in range(repeats)]
+    if not all(r.solver.success and r.solver.warm_start for r in replans):
+        raise SystemExit(f"{name}: a warm replan failed: {replans[-1].solver.message}")
+    cold_replan = planner.plan(moved)
     return {
         "task": name, "variables": first.solver.n_variables,
         "constraints": first.solver.n_constraints, "iterations": statistics.median(iterations),
@@ -51,6 +62,10 @@ def bench_task(name: str, repeats: int) -> dict:
         "max_solve_time_s": max(solves), "repeats": repeats,
         "max_violation": first.solver.max_violation, "success": first.solver.success,
         "median_validate_time_s": statistics.median(validations), "feasible": verdict.feasible,
+        "replan_along_s": REPLAN_ALONG,
+        "median_replan_solve_time_s": statistics.median(r.solver.solve_time_s for r in replans),
+        "replan_iterations": statistics.median(r.solver.iterations for r in replans),
+        "cold_replan_iterations": cold_replan.solver.iterations,
     }
 
 
@@ -63,14 +78,16 @@ def main() -> None:
     rows = [bench_task(name, args.repeats) for name in args.tasks]
     header = (f"{'task':12s} {'vars':>6s} {'cons':>6s} {'iter':>5s} {'build s':>8s} "
               f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s} "
-              f"{'validate s':>10s} verdict")
+              f"{'validate s':>10s} {'replan s':>9s} {'it warm/cold':>12s} verdict")
     print(header)
     print("-" * len(header))
     for r in rows:
         print(f"{r['task']:12s} {r['variables']:6d} {r['constraints']:6d} {r['iterations']:5.0f} "
               f"{r['build_time_s']:8.3f} {r['median_solve_time_s']:15.3f} "
               f"{r['min_solve_time_s']:7.3f} {r['max_solve_time_s']:7.3f} {r['max_violation']:9.2e} "
-              f"{r['median_validate_time_s']:10.3f} {'FEASIBLE' if r['feasible'] else 'INFEASIBLE'}")
+              f"{r['median_validate_time_s']:10.3f} {r['median_replan_solve_time_s']:9.3f} "
+              f"{r['replan_iterations']:6.0f}/{r['cold_replan_iterations']:<5d} "
+              f"{'FEASIBLE' if r['feasible'] else 'INFEASIBLE'}")
     meta = {"python": platform.python_version(), "casadi": casadi.__version__,
             "machine": platform.machine(), "processor_count": __import__("os").cpu_count()}
     args.out.write_text(json.dumps({"meta": meta, "results": rows}, indent=1))

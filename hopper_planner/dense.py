@@ -27,7 +27,7 @@ accelerations are one consistent curve through the knots.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -39,6 +39,7 @@ from hopper_planner.plan import Plan
 
 if TYPE_CHECKING:
     from hopper_planner.simulation import Trajectory
+    from hopper_planner.task import Task
 
 # relative step of the central difference that gives the body's angular acceleration
 _RATE_STEP = 1e-5
@@ -191,6 +192,16 @@ def sample(plan: Plan, robot: RobotModel, t: np.ndarray) -> DenseMotion:
 def sample_at_rate(plan: Plan, robot: RobotModel, rate: float) -> DenseMotion:
     """The plan sampled every 1/rate s from its start, and at its end."""
     return sample(plan, robot, sample_times(float(plan.t[-1]), rate))
+
+
+def start_along(task: "Task", plan: Plan, seconds: float) -> "Task":
+    """`task` started from `plan`'s state `seconds` into it — CoM, velocity, orientation and
+    body rate of the dense motion — as after the robot moved along the plan: the task of a
+    receding-horizon replan (Planner.plan's warm_start then starts it from the plan)."""
+    m = sample(plan, task.robot, np.array([float(seconds)]))
+    return task.replace(initial=replace(
+        task.initial, com=tuple(m.com[0]), velocity=tuple(m.velocity[0]),
+        orientation=tuple(Q.normalize(m.quat_wxyz[0])), angular_velocity=tuple(m.omega_body[0])))
 
 
 def errors_against(t: np.ndarray, com: np.ndarray, quat_wxyz: np.ndarray,

@@ -26,7 +26,8 @@ def structure_key(task: Task) -> str:
     """What must match for two tasks to share one compiled NLP (all but start and goal)."""
     data = {name: to_dict(getattr(task, name)) for name in
             ("robot", "schedule", "constraints", "cost", "solver", "formulation")}
-    gaps = [(g.band, g.flight_phase, g.forward) for g in assign_gaps(task)]
+    # the bands' numbers are parameters (formulation/gaps.py); which flight crosses each is not
+    gaps = [(g.flight_phase, g.forward) for g in assign_gaps(task)]
     return repr((data, task.terrain.structure_key(), terminal.structure(task), gaps))
 
 

@@ -194,29 +194,17 @@ def test_stance_turns_stay_within_their_bound_and_re_integrate(planner):
     assert "orientation_tracking" not in verdict.failed(), verdict.summary()
 
 
-def _along(task, plan, seconds: float):
-    """`task` started from `plan`'s state `seconds` into it (the robot moved along it)."""
-    import dataclasses
-
-    from hopper_planner import dense
-
-    m = dense.sample(plan, task.robot, np.array([seconds]))
-    q = m.quat_wxyz[0] / np.linalg.norm(m.quat_wxyz[0])
-    return task.replace(initial=dataclasses.replace(
-        task.initial, com=tuple(m.com[0]), velocity=tuple(m.velocity[0]), orientation=tuple(q),
-        angular_velocity=tuple(m.omega_body[0])))
-
-
 def test_a_replan_from_along_the_plan_starts_from_its_solution(solved, planner):
     """Warm start (issue 10): from the state 0.1 s along the obstacle plan, the replan that
     starts from the plan's own solution converges, from the new start, in fewer iterations
     than one from the task's guess (6 vs 12 measured); a warm start of another structure is
     not used."""
+    from hopper_planner import dense
     from hopper_planner.schedule_search import concrete_task
     from hopper_planner.task import with_schedule
 
     task, plan = solved["obstacle"]
-    moved = _along(concrete_task(task, plan), plan, 0.1)
+    moved = dense.start_along(concrete_task(task, plan), plan, 0.1)
     cold = planner.plan(moved)
     warm = planner.plan(moved, warm_start=plan)
     assert cold.solver.success and warm.solver.success, warm.solver.message
@@ -334,3 +322,26 @@ def test_a_warm_start_tries_its_plans_step_count_first(planner):
     assert warm.solver.success and warm.solver.warm_start, warm.solver.message
     assert len([a for a in report.attempts if a.outcome in ("chosen", "failed")]) == 1
     assert np.allclose(warm.com[-1], [0.0, 1.0, 1.1], atol=1e-9)
+
+
+def test_a_replan_over_the_gap_reuses_its_compiled_problem(solved, planner):
+    """The gap band is found by sampling the terrain along the start-goal line, so its edges
+    move with the start (by up to the sampling step): they are NLP parameters, not part of the
+    structure. A replan from 0.1 s along the gap plan is solved on the compiled problem
+    (build 0, "memory"), warm, and its footholds keep off the new band numbers."""
+    from hopper_planner import dense
+    from hopper_planner.formulation import assign_gaps
+    from hopper_planner.schedule_search import concrete_task
+
+    task, plan = solved["gap"]
+    task = concrete_task(task, plan)
+    moved = dense.start_along(task, plan, 0.1)
+    (band,), (moved_band,) = [[g.band for g in assign_gaps(t)] for t in (task, moved)]
+    assert band != moved_band                                  # the numbers moved ...
+    replan = planner.plan(moved, warm_start=plan)
+    assert replan.solver.success, replan.solver.message
+    assert replan.solver.build_source == "memory" and replan.solver.build_time_s == 0.0
+    assert replan.solver.warm_start                            # ... the structure did not
+    margin = task.formulation.clearance.gap_edge_margin
+    s = replan.foot[replan.contact][:, :2] @ np.asarray(moved_band.direction)
+    assert np.all((s <= moved_band.start - margin + 1e-6) | (s >= moved_band.end + margin - 1e-6))

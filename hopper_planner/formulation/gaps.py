@@ -60,17 +60,30 @@ def assign_gaps(task: Task) -> list[GapAssignment]:
     return out
 
 
+def band_values(task: Task) -> list[float]:
+    """direction (2), start and end of each gap band the task's flights cross, in the order of
+    :func:`assign_gaps`: the parameter ``gap_bands``. The bands come from the terrain sampled
+    along the start-goal line, so their numbers move with the start by up to the sampling step
+    (and a replan's start always moves): as parameters they leave the compiled NLP to every
+    start, where as constants each replan was a new structure and a new build."""
+    return [float(v) for g in assign_gaps(task)
+            for v in (*g.band.direction, g.band.start, g.band.end)]
+
+
 def build(nlp: NlpContext) -> None:
     nlp.gaps = assign_gaps(nlp.task)
+    if not nlp.gaps:
+        return
     margin = nlp.task.formulation.clearance.gap_edge_margin
     contacts = nlp.phases.contact_phases
-    for g in nlp.gaps:
-        u = ca.DM(g.band.direction)
+    bands = nlp.params.add("gap_bands", 4 * len(nlp.gaps))
+    for j, g in enumerate(nlp.gaps):
+        u, start, end = bands[4 * j:4 * j + 2], bands[4 * j + 2], bands[4 * j + 3]
         for i, r in enumerate(nlp.knots.stance):
             s = ca.dot(u, r[:2])
-            if g.before(i):
-                nlp.constraints.add("gap_footholds", s, -ca.inf, g.band.start - margin,
+            if g.before(i):  # s <= start - margin
+                nlp.constraints.add("gap_footholds", s - (start - margin), -ca.inf, 0.0,
                                     contacts[i].start)
-            else:
-                nlp.constraints.add("gap_footholds", s, g.band.end + margin, ca.inf,
+            else:            # s >= end + margin
+                nlp.constraints.add("gap_footholds", s - (end + margin), 0.0, ca.inf,
                                     contacts[i].start)

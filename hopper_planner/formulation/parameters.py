@@ -23,6 +23,12 @@ def nearest_goal_orientation(task: Task) -> np.ndarray:
     return q if np.dot(q, task.initial.orientation) >= 0.0 else -q
 
 
+def gap_bands(task: Task) -> list[float]:
+    """Direction, start and end of each crossed gap band (formulation/gaps.py)."""
+    from hopper_planner.formulation.gaps import band_values  # gaps -> context -> parameters
+    return band_values(task)
+
+
 READERS: dict[str, Callable[[Task], Any]] = {
     "initial_com": lambda task: task.initial.com,
     "initial_orientation": lambda task: task.initial.orientation,
@@ -32,6 +38,7 @@ READERS: dict[str, Callable[[Task], Any]] = {
     "goal_velocity": lambda task: task.goal.final_velocity,
     "goal_angular_velocity": lambda task: task.goal.final_angular_velocity,
     "map_uncertainty": lambda task: [task.terrain.height_uncertainty()],
+    "gap_bands": gap_bands,
 }
 
 

@@ -324,16 +324,21 @@ def test_a_warm_start_tries_its_plans_step_count_first(planner):
     assert np.allclose(warm.com[-1], [0.0, 1.0, 1.1], atol=1e-9)
 
 
-def test_a_replan_over_the_gap_reuses_its_compiled_problem(solved, planner):
+def test_a_replan_over_the_gap_reuses_its_compiled_problem():
     """The gap band is found by sampling the terrain along the start-goal line, so its edges
     move with the start (by up to the sampling step): they are NLP parameters, not part of the
     structure. A replan from 0.1 s along the gap plan is solved on the compiled problem
-    (build 0, "memory"), warm, and its footholds keep off the new band numbers."""
+    (build 0, "memory"; a planner of its own, so that nothing else evicted it), warm, and its
+    footholds keep off the new band numbers."""
     from hopper_planner import dense
     from hopper_planner.formulation import assign_gaps
+    from hopper_planner.planner import Planner
     from hopper_planner.schedule_search import concrete_task
+    from hopper_planner.task import load_task
 
-    task, plan = solved["gap"]
+    planner = Planner(cache_size=1, disk_cache=None)
+    task = load_task("gap")
+    plan = planner.plan(task)
     task = concrete_task(task, plan)
     moved = dense.start_along(task, plan, 0.1)
     (band,), (moved_band,) = [[g.band for g in assign_gaps(t)] for t in (task, moved)]

@@ -18,7 +18,7 @@ from hopper_planner.problem_cache import DiskCache
 from hopper_planner.schema import to_dict
 from hopper_planner.solver import STALLED_STATUS, CompiledProblem, StopFlag, TryLimit
 from hopper_planner.errors import SolveError, TaskError
-from hopper_planner.schedule_search import candidate_knots, search
+from hopper_planner.schedule_search import candidate_knots, recorded_schedule, search
 from hopper_planner.task import Task, with_schedule
 
 
@@ -176,17 +176,15 @@ def _preferred_steps(task: Task, warm: Optional[Plan]) -> Optional[int]:
     """The step count of `warm` (its schedule report, or a plan file's record) when the
     candidate of that count would start from it (same structure, or a file plan's knots fit),
     for the automatic schedule to try first; else None."""
-    schedule = None if warm is None else warm.schedule
-    steps = schedule.get("steps") if isinstance(schedule, dict) else getattr(schedule, "steps",
-                                                                               None)
-    if not isinstance(steps, int) or not task.schedule.is_auto:
+    steps = None if warm is None else recorded_schedule(warm)[0]
+    if not task.schedule.is_auto or not isinstance(steps, int):
         return None
     knots = candidate_knots(task, steps)
-    try:
-        concrete = with_schedule(task, steps, knots) if knots is not None else None
-    except TaskError:
+    if knots is None:
         return None
-    if concrete is None:
+    try:
+        concrete = with_schedule(task, steps, knots)
+    except TaskError:
         return None
     if warm.solution is not None:
         return steps if structure_key(concrete) == warm.solution[0] else None

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
@@ -223,14 +223,20 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
     return plan, report
 
 
+def recorded_schedule(plan) -> tuple[Optional[int], Any]:
+    """(steps, knots_per_phase) a plan was solved with: its ScheduleReport's or, for a plan
+    read from JSON, that report's dictionary; None where it does not say."""
+    schedule = plan.schedule
+    if isinstance(schedule, dict):
+        return schedule.get("steps"), schedule.get("knots_per_phase")
+    return getattr(schedule, "steps", None), getattr(schedule, "knots_per_phase", None)
+
+
 def concrete_task(task: Task, plan) -> Task:
     """The task with the schedule its plan was solved with (a plan JSON records it)."""
     if not task.schedule.is_auto:
         return task
-    schedule = plan.schedule
-    steps = getattr(schedule, "steps", None) if not isinstance(schedule, dict) else schedule.get("steps")
-    knots = (getattr(schedule, "knots_per_phase", None) if not isinstance(schedule, dict)
-             else schedule.get("knots_per_phase"))
+    steps, knots = recorded_schedule(plan)
     if steps is None or knots is None:
         raise TaskError("schedule.steps", "the task leaves the schedule to the planner, and the "
                         "plan does not say which one it used")

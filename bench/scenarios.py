@@ -2,6 +2,7 @@
 flips, barrel rolls, yaw turns, running and spinning starts, and the C++ peer's six terrains.
 
     .venv/bin/python bench/scenarios.py [--only NAME ...] [--wall-time 10] [--json FILE]
+                                        [--hessian exact|auto|limited-memory]
 
 Each task is planned as a user would (its own file, automatic schedule where it says so) with
 ``solver.max_wall_time`` set to --wall-time (all tries and builds together), then validated by
@@ -18,6 +19,7 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -39,8 +41,9 @@ def _store(planner: Planner) -> float:
     return time.perf_counter() - start
 
 
-def run(path: Path, planner: Planner, wall_time: float) -> dict:
-    data = merge(resources.load_yaml(path), {"solver": {"max_wall_time": wall_time}})
+def run(path: Path, planner: Planner, wall_time: float, hessian: Optional[str] = None) -> dict:
+    solver = {"max_wall_time": wall_time} | ({"hessian": hessian} if hessian else {})
+    data = merge(resources.load_yaml(path), {"solver": solver})
     row = {"scenario": path.stem}
     start = time.perf_counter()
     try:
@@ -75,6 +78,8 @@ def main() -> None:
     parser.add_argument("--wall-time", type=float, default=10.0,
                         help="solver.max_wall_time per scenario (s), all tries together")
     parser.add_argument("--json", type=Path, default=Path(__file__).with_suffix(".json"))
+    parser.add_argument("--hessian", choices=("exact", "auto", "limited-memory"),
+                        help="solver.hessian for every scenario (default: the task's)")
     args = parser.parse_args()
     paths = sorted(HERE.glob("*.yaml"))
     if args.only:
@@ -84,7 +89,7 @@ def main() -> None:
           f"{'build s':>8} {'wall s':>7}  verdict")
     rows = []
     for path in paths:
-        r = run(path, planner, args.wall_time)
+        r = run(path, planner, args.wall_time, args.hessian)
         rows.append(r)
         k = r.get("knots_per_phase")
         knots = "/".join(map(str, sorted(set(k)))) if isinstance(k, (list, tuple)) else k

@@ -72,6 +72,15 @@ solver:
   feasible_grace_iterations: 5           # ... or the best iterate within half the constraint tolerance
                                          # once IPOPT leaves that region, or this many iterations after
                                          # the first one there
+  hessian: exact                         # auto: a feasibility problem (zero cost) is solved with a
+                                         # limited-memory (L-BFGS) Hessian first, then, if that fails,
+                                         # again with the exact one; a cost gets the exact one. auto
+                                         # halves the corpus' solve time but re-integrates the
+                                         # somersault 0.182 rad off, not 0.172 (docs/formulation.md
+                                         # "L-BFGS first"), so it is not the default
+  limited_memory_history: 20             # L-BFGS pairs kept (IPOPT's 6: 33/38 against 34/38)
+  quasi_newton_max_iterations: 100       # the L-BFGS solve gives way to the exact one after this many
+                                         # iterations, or once it stalls (schedule.stall_*)
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces

@@ -32,6 +32,9 @@ class SolverOptions:
     stop_at_first_feasible: bool = field()
     feasible_stop_tolerance: float = field(metadata=spec(gt=0.0))
     feasible_grace_iterations: int = field(metadata=spec(ge=0))
+    hessian: Literal["auto", "exact", "limited-memory"] = field()
+    limited_memory_history: int = field(metadata=spec(ge=1))
+    quasi_newton_max_iterations: int = field(metadata=spec(ge=1))
 
     def check(self, key: str) -> None:
         if self.feasible_stop_tolerance > self.constraint_tolerance:

@@ -43,6 +43,7 @@ class SolverStats:
     message: str = ""
     build_source: str = ""  # "built", "disk" (restored from the disk cache) or "memory"
     warm_start: bool = False  # started from a previous plan's solution (Planner.plan warm_start)
+    hessian: str = "exact"  # of the solve that gave the plan: "exact" or "limited-memory" (L-BFGS)
 
     def summary(self) -> str:
         where = f" ({self.worst_constraint} at knot {self.worst_knot})" if self.worst_constraint else ""
@@ -50,6 +51,7 @@ class SolverStats:
                 f"{self.iterations} iterations, build {self.build_time_s:.3f} s"
                 + (f" ({self.build_source})" if self.build_source else "")
                 + f", solve {self.solve_time_s:.3f} s" + (" (warm start)" if self.warm_start else "")
+                + (" (L-BFGS)" if self.hessian == "limited-memory" else "")
                 + f", max violation {self.max_violation:.2e}{where}")
 
 

@@ -62,7 +62,8 @@ class Planner:
         def make() -> CompiledProblem:
             form, source[0] = self._formulation(task, key)
             return CompiledProblem(form, task.solver, stop_when_feasible=(
-                task.solver.stop_at_first_feasible and is_feasibility_problem(task)))
+                task.solver.stop_at_first_feasible and is_feasibility_problem(task)),
+                stall=(task.schedule.stall_window, task.schedule.stall_factor))
 
         start = time.perf_counter()
         problem, made = self._cache.get_or_make(key, make)
@@ -237,12 +238,15 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
         message = (f"IPOPT returned {outcome.status} after {outcome.iterations} iterations; "
                    f"largest remaining violation {violation:.3g} in {group or 'bounds'}"
                    + (f" at knot {knot}" if knot is not None else ""))
+    if outcome.fallback:
+        message += (f" (exact Hessian, after the limited-memory solve ended: "
+                    f"{outcome.fallback})")
     stats = SolverStats(
         success=success, status=outcome.status, iterations=outcome.iterations,
         build_time_s=build_time, solve_time_s=outcome.solve_time_s, max_violation=violation,
         worst_constraint=group, worst_knot=knot, n_variables=form.variables.size,
         n_constraints=form.constraints.size, objective=outcome.objective, message=message,
-        build_source=build_source)
+        build_source=build_source, hessian=outcome.hessian)
     contact = np.asarray(form.phases.in_contact(), bool)
     return Plan(task=task.name, t=t, com=com.T, quat_wxyz=quat.T, omega_body=omega,
                 foot=foot.T, force=force.T, contact=contact, solver=stats, velocity=velocity)

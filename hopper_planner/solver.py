@@ -1,4 +1,4 @@
-"""Solving the NLP with IPOPT (exact first and second derivatives by CasADi's AD).
+"""Solving the NLP with IPOPT: exact first derivatives (CasADi's AD), exact Hessian or L-BFGS.
 
 One :class:`CompiledProblem` per problem *structure* (schedule, terrain, constraints, options):
 the initial state, the goal CoM and the goal orientation enter as parameters and bounds, so a
@@ -141,18 +141,31 @@ class SolveOutcome:
     objective: float
     stopped: bool             # preempted by the stop flag
     feasible_stop: bool = False  # stopped at the first feasible iterate (zero objective)
+    hessian: str = "exact"       # of the solve that gave x: "exact" or "limited-memory"
+    fallback: str = ""           # why a limited-memory solve gave way to this exact one
 
 
 class CompiledProblem:
-    """An IPOPT solver for one formulation; thread-safe for one solve at a time."""
+    """IPOPT solvers for one formulation; thread-safe for one solve at a time.
 
-    def __init__(self, form: Formulation, options: SolverOptions, stop_when_feasible: bool):
+    A feasibility problem (zero cost, stopped at its first feasible iterate) is solved with a
+    limited-memory (L-BFGS) Hessian first when ``solver.hessian`` is auto: no Hessian to
+    evaluate, and one factorisation per iteration where the exact Hessian's inertia is wrong
+    at nearly every iteration (IPOPT then factorises 2-3 times). If that solve fails, the same
+    start is solved again with the exact Hessian (made on first use), within the same limits.
+    """
+
+    def __init__(self, form: Formulation, options: SolverOptions, stop_when_feasible: bool,
+                 stall: tuple[int, float] = (0, 1.0)):
         self.form = form
         self.options = options
         self.stop_when_feasible = stop_when_feasible
+        self.stall = stall  # (window, factor) of the quasi-Newton solve's stall test
+        self.quasi_newton = options.hessian == "limited-memory" or (
+            options.hessian == "auto" and stop_when_feasible)
         self.callback = _IterationCallback(form.variables.size, form.constraints.size,
                                            form.parameters.size)
-        ipopt = {
+        self._ipopt = {
             "tol": options.optimality_tolerance,
             "constr_viol_tol": 0.5 * options.constraint_tolerance,
             "acceptable_constr_viol_tol": 0.5 * options.constraint_tolerance,
@@ -164,21 +177,63 @@ class CompiledProblem:
             "sb": "yes",
         }
         form.output_function()  # built now, with the solver, not after every solve
-        nlp, derivatives = form.functions.problem()  # batched terrain faces: own derivatives
-        self.solver = ca.nlpsol("hopper", "ipopt", nlp,
-                                {"ipopt": ipopt, "print_time": False,
-                                 "iteration_callback": self.callback,
-                                 "error_on_fail": False, **derivatives})
+        self._solvers: dict[bool, ca.Function] = {}
+        self.solver = self._solver(self.quasi_newton)  # the one a solve starts with
         self._lock = threading.Lock()
+
+    def _solver(self, quasi_newton: bool) -> ca.Function:
+        """The IPOPT instance with an L-BFGS (`quasi_newton`) or the exact Hessian."""
+        if quasi_newton not in self._solvers:
+            nlp, derivatives = self.form.functions.problem()  # batched faces: own derivatives
+            ipopt = dict(self._ipopt)
+            if quasi_newton:
+                derivatives = {k: v for k, v in derivatives.items() if k != "hess_lag"}
+                ipopt.update(hessian_approximation="limited-memory",
+                             limited_memory_max_history=self.options.limited_memory_history)
+            self._solvers[quasi_newton] = ca.nlpsol(
+                "hopper", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
+                                         "iteration_callback": self.callback,
+                                         "error_on_fail": False, **derivatives})
+        return self._solvers[quasi_newton]
 
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
               stop: Optional[StopFlag] = None, deadline: Optional[float] = None,
-              limit: Optional[TryLimit] = None) -> SolveOutcome:
+              limit: Optional[TryLimit] = None) -> "SolveOutcome":
         """Solve from x0; `deadline` (a time.perf_counter() value) and `limit` end the solve
-        early (below IPOPT's own max_wall_time and max_iter)."""
+        early (below IPOPT's own max_wall_time and max_iter). With a quasi-Newton first solve
+        that fails, the exact Hessian's solve follows: its outcome, with both solves'
+        iterations and time, and ``fallback`` saying why the first gave way."""
+        if not self.quasi_newton:
+            return self._solve(False, x0, p, lbx, ubx, stop, deadline, limit)
+        window, factor = (limit.stall_window, limit.stall_factor) if limit else self.stall
+        cap = self.options.quasi_newton_max_iterations
+        first = self._solve(True, x0, p, lbx, ubx, stop, deadline, TryLimit(
+            min(cap, limit.iterations) if limit else cap, window, factor))
+        late = deadline is not None and time.perf_counter() >= deadline
+        if self._converged(first, lbx, ubx) or first.stopped or late:
+            return first
+        second = self._solve(False, x0, p, lbx, ubx, stop, deadline, limit)
+        second.iterations += first.iterations
+        second.solve_time_s += first.solve_time_s
+        second.fallback = f"{first.status} after {first.iterations} iterations"
+        return second
+
+    def _converged(self, outcome: "SolveOutcome", lbx: np.ndarray, ubx: np.ndarray) -> bool:
+        """Whether `outcome` is a plan (the rule of planner.extract_plan)."""
+        if not (outcome.ipopt_success or outcome.feasible_stop) or not np.all(np.isfinite(outcome.x)):
+            return False
+        lbg, ubg = self.form.constraints.bounds()
+        worst = max(float(np.max(np.maximum(lbg - outcome.g, outcome.g - ubg), initial=0.0)),
+                    float(np.max(np.maximum(lbx - outcome.x, outcome.x - ubx), initial=0.0)))
+        return worst <= self.options.constraint_tolerance
+
+    def _solve(self, quasi_newton: bool, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray,
+               ubx: np.ndarray, stop: Optional[StopFlag], deadline: Optional[float],
+               limit: Optional[TryLimit]) -> "SolveOutcome":
         lbg, ubg = self.form.constraints.bounds()
         cb = self.callback
         with self._lock:
+            solver = self._solver(quasi_newton)
             cb.reset()
             cb.stop, cb.deadline, cb.limit = stop, deadline, limit
             cb.feasible_within = (self.options.feasible_stop_tolerance
@@ -187,9 +242,9 @@ class CompiledProblem:
             cb.grace = self.options.feasible_grace_iterations
             cb.bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
             start = time.perf_counter()
-            result = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            result = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             elapsed = time.perf_counter() - start
-            stats = self.solver.stats()
+            stats = solver.stats()
             flags = (cb.feasible_stop, cb.out_of_time, cb.out_of_iterations, cb.stalled)
             kept = cb.kept if cb.use_kept else None
             cb.stop, cb.bounds, cb.deadline, cb.limit = None, None, None, None
@@ -212,4 +267,5 @@ class CompiledProblem:
             ipopt_success=status in SUCCESS_STATUSES,
             iterations=int(stats.get("iter_count", cb.iterations)),
             solve_time_s=elapsed, objective=float(result["f"]),
-            stopped=user_stop and not feasible_stop, feasible_stop=user_stop and feasible_stop)
+            stopped=user_stop and not feasible_stop, feasible_stop=user_stop and feasible_stop,
+            hessian="limited-memory" if quasi_newton else "exact")

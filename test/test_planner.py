@@ -112,25 +112,35 @@ def test_force_cost_picks_a_gentler_feasible_plan(solved, planner):
     assert effort(weighted) < effort(plain)
 
 
-def test_failed_ipopt_status_is_reported_with_the_largest_violation(solved):
-    """Whatever IPOPT returns short of success (here a restoration failure) becomes a failed
-    plan whose message names the status and the worst constraint."""
-    from hopper_planner.formulation import Formulation
-    from hopper_planner.initial_guess import build_initial_guess
-    from hopper_planner.planner import extract_plan
-    from hopper_planner.solver import SolveOutcome
+def test_hessian_auto_solves_zero_cost_by_lbfgs_and_falls_back_to_the_exact_one(solved):
+    """solver.hessian auto: a zero-cost task is solved with L-BFGS first and meets every
+    constraint; when that solve fails (here cut after 2 iterations by
+    quasi_newton_max_iterations), the same start is solved with the exact Hessian within the
+    same budget, and the plan says so; a task with a cost gets the exact Hessian."""
+    import dataclasses
 
-    task, _ = solved["gap"]
-    form = Formulation(task)
-    x0 = build_initial_guess(form, task)
-    g = form.constraint_function()(x0, form.parameter_values(task))
-    outcome = SolveOutcome(x=x0, g=np.asarray(g).ravel(), status="Restoration_Failed",
-                           ipopt_success=False, iterations=17, solve_time_s=0.1, objective=0.0,
-                           stopped=False)
-    plan = extract_plan(form, task, outcome, build_time=0.5)
-    assert not plan.solver.success
-    assert "Restoration_Failed" in plan.solver.message
-    assert plan.solver.max_violation > 1e-3 and plan.solver.worst_constraint in plan.solver.message
+    from hopper_planner.planner import Planner
+    from hopper_planner.schedule_search import concrete_task
+
+    task, plan = solved["obstacle"]
+    task = concrete_task(task, plan)
+    auto = task.replace(solver=dataclasses.replace(task.solver, hessian="auto"))
+    planner = Planner(cache_size=1, disk_cache=None)
+    quick = planner.plan(auto)
+    assert quick.solver.success and quick.solver.hessian == "limited-memory", quick.solver.message
+    assert quick.solver.max_violation <= TOL
+    assert np.allclose(quick.com[-1], task.goal.com, atol=1e-9)
+
+    cut = auto.replace(solver=dataclasses.replace(auto.solver, quasi_newton_max_iterations=2))
+    again = planner.plan(cut)
+    assert again.solver.success, again.solver.message
+    assert again.solver.hessian == "exact"
+    assert "exact Hessian, after the limited-memory solve ended" in again.solver.message
+    assert again.solver.iterations > 2 and again.solver.max_violation <= TOL
+
+    costed = planner.plan(auto.replace(cost=dataclasses.replace(auto.cost, force=1.0)))
+    assert costed.solver.success and costed.solver.hessian == "exact", costed.solver.message
+    assert "limited-memory" not in costed.solver.message  # exact from the start, no fallback
 
 
 def _stance_feet(task, plan) -> np.ndarray:

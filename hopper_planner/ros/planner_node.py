@@ -469,6 +469,7 @@ class PlannerNode(common.SettingsNode):
                   "build_source": stats.build_source,
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "warm_start": "true" if stats.warm_start else "false",
+                  "hessian": stats.hessian,
                   "max_violation": f"{stats.max_violation:.3g}"}
         if plan.schedule is not None:
             report = plan.schedule

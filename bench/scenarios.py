@@ -110,8 +110,9 @@ def main() -> None:
                                          default=None)}
     print(f"\n{summary['converged_and_validated']}/{summary['scenarios']} converged and validated "
           f"({100 * summary['share']:.0f} %); solve time (all tries) median "
-          f"{summary['median_solve_s']:.3f} s, max {summary['max_solve_s']:.3f} s; slowest "
-          f"failure {summary['max_failure_wall_s']} s")
+          f"{summary['median_solve_s']:.3f} s, max {summary['max_solve_s']:.3f} s; "
+          + ("no failure" if summary["max_failure_wall_s"] is None else
+             f"slowest failure {summary['max_failure_wall_s']:.2f} s"))
     args.json.write_text(json.dumps({"summary": summary, "rows": rows}, indent=1))
     print(f"written {args.json}")
 

@@ -1,6 +1,7 @@
 """Benchmark: build and solve times of the shipped tasks (not a test; prints a table, writes JSON).
 
     .venv/bin/python bench/solve_times.py [--repeats 10] [--out bench/solve_times.json]
+                                          [--hessian exact|auto|limited-memory] [TASK ...]
 
 Build = formulation + CasADi/IPOPT set-up (once per problem structure); solve = one IPOPT run
 from the automatic initial guess on the compiled problem, repeated; validate = the
@@ -13,11 +14,13 @@ the same replan from the guess.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 import statistics
 import time
 from pathlib import Path
+from typing import Optional
 
 import casadi
 
@@ -31,8 +34,10 @@ from hopper_planner.validation import validate
 REPLAN_ALONG = 0.1  # s: the robot's progress along the plan before it replans (issue 10)
 
 
-def bench_task(name: str, repeats: int) -> dict:
+def bench_task(name: str, repeats: int, hessian: Optional[str] = None) -> dict:
     task = load_task(name)
+    if hessian:  # solver.hessian for this run (default: the task's)
+        task = task.replace(solver=dataclasses.replace(task.solver, hessian=hessian))
     planner = Planner(cache_size=1)
     start = time.perf_counter()
     first = planner.plan(task)
@@ -66,6 +71,7 @@ def bench_task(name: str, repeats: int) -> dict:
         "median_replan_solve_time_s": statistics.median(r.solver.solve_time_s for r in replans),
         "replan_iterations": statistics.median(r.solver.iterations for r in replans),
         "cold_replan_iterations": cold_replan.solver.iterations,
+        "hessian": first.solver.hessian,
     }
 
 
@@ -73,9 +79,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--out", type=Path, default=Path(__file__).with_name("solve_times.json"))
+    parser.add_argument("--hessian", choices=("exact", "auto", "limited-memory"),
+                        help="solver.hessian for every task (default: the task's)")
     parser.add_argument("tasks", nargs="*", default=resources.task_names())
     args = parser.parse_args()
-    rows = [bench_task(name, args.repeats) for name in args.tasks]
+    rows = [bench_task(name, args.repeats, args.hessian) for name in args.tasks]
     header = (f"{'task':12s} {'vars':>6s} {'cons':>6s} {'iter':>5s} {'build s':>8s} "
               f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s} "
               f"{'validate s':>10s} {'replan s':>9s} {'it warm/cold':>12s} verdict")

@@ -40,6 +40,13 @@ class TryLimit:
     stall_factor: float
 
 
+def bound_violation(x: np.ndarray, g: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+                    lbg: np.ndarray, ubg: np.ndarray) -> float:
+    """The largest violation of lbx <= x <= ubx (nx,) and lbg <= g <= ubg (ng,)."""
+    return max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
+               float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+
+
 class _IterationCallback(ca.Callback):
     """Counts iterations and asks IPOPT to stop (nonzero return) when the stop flag is set,
     the deadline passed or a try's limit is reached, or — for a feasibility problem (zero
@@ -105,8 +112,7 @@ class _IterationCallback(ca.Callback):
         lbx, ubx, lbg, ubg = self.bounds
         x = np.asarray(arg[ca.nlpsol_out().index("x")]).ravel()
         g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-        worst = max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
-                    float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+        worst = bound_violation(x, g, lbx, ubx, lbg, ubg)
         if not np.all(np.isfinite(x)) or not np.isfinite(worst):
             worst = np.inf
         self.best.append(min(worst, self.best[-1]) if self.best else worst)
@@ -220,11 +226,12 @@ class CompiledProblem:
 
     def _converged(self, outcome: "SolveOutcome", lbx: np.ndarray, ubx: np.ndarray) -> bool:
         """Whether `outcome` is a plan (the rule of planner.extract_plan)."""
-        if not (outcome.ipopt_success or outcome.feasible_stop) or not np.all(np.isfinite(outcome.x)):
+        if not (outcome.ipopt_success or outcome.feasible_stop):
+            return False
+        if not np.all(np.isfinite(outcome.x)):
             return False
         lbg, ubg = self.form.constraints.bounds()
-        worst = max(float(np.max(np.maximum(lbg - outcome.g, outcome.g - ubg), initial=0.0)),
-                    float(np.max(np.maximum(lbx - outcome.x, outcome.x - ubx), initial=0.0)))
+        worst = bound_violation(outcome.x, outcome.g, lbx, ubx, lbg, ubg)
         return worst <= self.options.constraint_tolerance
 
     def _solve(self, quasi_newton: bool, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray,

@@ -79,6 +79,8 @@ planner_node:
                                         # from the default start) spends 9-11 s on a failing 4-step
                                         # candidate, then builds 5 steps in 8.4 s: 19.5-22 s in all
       print_level: 0
+      hessian: exact                    # or auto: zero-cost goals solved with L-BFGS first, about
+                                        # half the solve time (docs/formulation.md "L-BFGS first")
     cost:
       force: 0.0
       limb_velocity: 0.0

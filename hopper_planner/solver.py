@@ -190,10 +190,10 @@ class CompiledProblem:
     def _solver(self, quasi_newton: bool) -> ca.Function:
         """The IPOPT instance with an L-BFGS (`quasi_newton`) or the exact Hessian."""
         if quasi_newton not in self._solvers:
-            nlp, derivatives = self.form.functions.problem()  # batched faces: own derivatives
+            # batched faces bring their own derivatives; L-BFGS needs no Hessian (none is made)
+            nlp, derivatives = self.form.functions.problem(hessian=not quasi_newton)
             ipopt = dict(self._ipopt)
             if quasi_newton:
-                derivatives = {k: v for k, v in derivatives.items() if k != "hess_lag"}
                 ipopt.update(hessian_approximation="limited-memory",
                              limited_memory_max_history=self.options.limited_memory_history)
             self._solvers[quasi_newton] = ca.nlpsol(

@@ -9,13 +9,18 @@ Two stages, so that a compiled problem can be kept on disk (:mod:`hopper_planner
   callback, made again in every process, reading whichever map of the window is in use.
 
 Without deferred faces the pieces are f, g, ∂g/∂x, ∇f and the upper triangle of the Lagrangian
-Hessian. With them, the second-order surrogates of terrain_faces.py stand in for the faces:
+Hessian. The Hessian piece is made on first use (:class:`Pieces`): a solve with L-BFGS
+(``solver.hessian: auto``) never takes second derivatives, nor deserialises the Hessian of a
+disk-cache entry, unless it falls back to the exact Hessian or the entry is written.
+
+With deferred faces, the second-order surrogates of terrain_faces.py stand in for the faces:
 value, gradient and Hessian at P = P̄ equal the faces' own, so IPOPT still sees the exact
 derivatives of the real problem.
 """
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence
+import threading
+from typing import Any, Callable, Optional, Sequence, Union
 
 import casadi as ca
 
@@ -54,9 +59,46 @@ def constraint_jacobian(g: ca.SX, x: ca.SX, groups: Sequence[Sequence[int]]) -> 
     return stacked[position, :]
 
 
+Maker = Union[ca.Function, str, Callable[[], ca.Function]]
+
+
+class Pieces:
+    """Derivative pieces by name, each a ca.Function made on first use: given as a Function,
+    as serialised text (a disk-cache entry) or as a function that makes it (the Hessian of a
+    fresh build, differentiated only when a solver or the disk cache needs it)."""
+
+    def __init__(self, makers: dict[str, Maker]):
+        self._makers = dict(makers)
+        self._made: dict[str, ca.Function] = {}
+        self._lock = threading.Lock()  # a store thread may ask while a solve makes it
+
+    def __getitem__(self, name: str) -> ca.Function:
+        with self._lock:
+            if name not in self._made:
+                maker = self._makers[name]
+                self._made[name] = (maker if isinstance(maker, ca.Function) else
+                                    ca.Function.deserialize(maker) if isinstance(maker, str)
+                                    else maker())
+            return self._made[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._makers
+
+    def names(self) -> list[str]:
+        return list(self._makers)
+
+    def is_made(self, name: str) -> bool:
+        """Whether the piece exists as a Function (not only as text or a maker)."""
+        return name in self._made or isinstance(self._makers[name], ca.Function)
+
+    def serialised(self, name: str) -> str:
+        maker = self._makers[name]
+        return maker if isinstance(maker, str) and name not in self._made else self[name].serialize()
+
+
 def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
                       faces: TerrainFaces,
-                      groups: Optional[Sequence[Sequence[int]]] = None) -> dict[str, ca.Function]:
+                      groups: Optional[Sequence[Sequence[int]]] = None) -> Pieces:
     """SX Functions from which :class:`NlpFunctions` assembles the NLP; `outputs` are the knot
     quantities a plan is read from (SX, possibly holding face placeholders); `groups`: the row
     indices of each constraint family (None: all rows as one)."""
@@ -65,25 +107,26 @@ def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
     groups = [range(g.shape[0])] if groups is None else groups
     if not faces.deferred:
-        hessian = lagrangian_hessian(x, lam_f, f, lam_g, g, groups)
-        return {
+        return Pieces({
             "fg": ca.Function("nlp_fg", [x, p], [f, g]),
             "jac_g": ca.Function("nlp_jac_g", [x, p], [g, constraint_jacobian(g, x, groups)],
                                   *_JAC_G),
             "grad_f": ca.Function("nlp_grad_f", [x, p], [f, ca.gradient(f, x)], *_GRAD_F),
-            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
-                                    [ca.triu(hessian)], *_HESS),
+            "hess_lag": lambda: ca.Function(
+                "nlp_hess_l", [x, p, lam_f, lam_g],
+                [ca.triu(lagrangian_hessian(x, lam_f, f, lam_g, g, groups))], *_HESS),
             "outputs": ca.Function("outputs", [x, p], outputs),
-        }
+        })
     placeholders, pbar, (t, dt, ddt), (first, second), points = surrogates(faces.deferred)
     sub = lambda e, by: ca.substitute(e, placeholders, by)  # noqa: E731
-    hessian = lagrangian_hessian(x, lam_f, sub(f, second), lam_g, sub(g, second), groups)
-    out = {
+    out: dict[str, Maker] = {
         "plain_g": ca.Function("nlp_plain_g", [x, p, t], [sub(g, t)]),
         "jac": ca.Function("nlp_jac_surrogate", [x, p, pbar, t, dt],
                            [sub(g, t), constraint_jacobian(sub(g, first), x, groups)]),
-        "hess": ca.Function("nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
-                            [ca.triu(hessian)]),
+        "hess": lambda: ca.Function(
+            "nlp_hess_surrogate", [x, p, lam_f, lam_g, pbar, t, dt, ddt],
+            [ca.triu(lagrangian_hessian(x, lam_f, sub(f, second), lam_g, sub(g, second),
+                                        groups))]),
         "points": ca.Function("sample_points", [x, p], [points]),
         "outputs": ca.Function("outputs_inner", [x, p, t], [sub(o, t) for o in outputs]),
     }
@@ -94,23 +137,24 @@ def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,
                                   [sub(f, t), ca.gradient(sub(f, first), x)])
     else:
         out["cost"] = ca.Function("nlp_cost", [x, p], [f, ca.gradient(f, x)])
-    return out
+    return Pieces(out)
 
 
-def serialise(pieces: dict[str, ca.Function]) -> dict[str, str]:
-    return {name: f.serialize() for name, f in pieces.items()}
+def serialise(pieces: Pieces) -> dict[str, str]:
+    """Every piece as text (the Hessian made first if it was not yet)."""
+    return {name: pieces.serialised(name) for name in pieces.names()}
 
 
-def deserialise(data: dict[str, str]) -> dict[str, ca.Function]:
-    return {name: ca.Function.deserialize(text) for name, text in data.items()}
+def deserialise(data: dict[str, str]) -> Pieces:
+    """The pieces of a disk-cache entry, each deserialised on first use."""
+    return Pieces(data)
 
 
 class NlpFunctions:
     """f, g and their derivatives as nlpsol takes them (MX functions of x and p), assembled
     from :func:`derivative_pieces` and, for deferred faces, `batches` evaluated on `terrain`."""
 
-    def __init__(self, pieces: dict[str, ca.Function], batches: list[FaceBatch],
-                 terrain: Terrain):
+    def __init__(self, pieces: Pieces, batches: list[FaceBatch], terrain: Terrain):
         self.pieces = pieces
         self.batches = list(batches)
         self.deferred = bool(batches)
@@ -118,7 +162,9 @@ class NlpFunctions:
         X, P = self.X, self.P = ca.MX.sym("x", n_x), ca.MX.sym("p", n_p)
         if not self.deferred:
             self.F, self.G = pieces["fg"](X, P)
-            self.options = {name: pieces[name] for name in ("jac_g", "grad_f", "hess_lag")}
+            self._first = {name: pieces[name] for name in ("jac_g", "grad_f")}
+            self._make_hessian = lambda: pieces["hess_lag"]
+            self._hessian: Optional[ca.Function] = None
             self._outputs = pieces["outputs"]
             return
         n_g = pieces["plain_g"].size1_out(0)
@@ -137,13 +183,15 @@ class NlpFunctions:
         else:
             self.F = pieces["plain_f"](X, P, t0)
             grad_f = pieces["grad"](X, P, P_, t1, dt1)
-        self.options = {
+        self._first = {
             "jac_g": ca.Function("nlp_jac_g", [X, P], pieces["jac"](X, P, P_, t1, dt1),
                                  *_JAC_G),
             "grad_f": ca.Function("nlp_grad_f", [X, P], grad_f, *_GRAD_F),
-            "hess_lag": ca.Function("nlp_hess_l", [X, P, LF, LG],
-                                    [pieces["hess"](X, P, LF, LG, P_, t2, dt2, ddt2)], *_HESS),
         }
+        self._make_hessian = lambda: ca.Function(
+            "nlp_hess_l", [X, P, LF, LG], [pieces["hess"](X, P, LF, LG, P_, t2, dt2, ddt2)],
+            *_HESS)
+        self._hessian = None
         self._outputs = ca.Function("outputs", [X, P], pieces["outputs"].call([X, P, t0]))
 
     def use_terrain(self, terrain: Terrain) -> None:
@@ -155,10 +203,24 @@ class NlpFunctions:
             self._faces.terrain = terrain
             self._faces.reset()
 
-    def problem(self) -> tuple[dict, dict]:
-        """(nlp dict for nlpsol, extra nlpsol options)."""
+    def hessian(self) -> ca.Function:
+        """(x, p, lam_f, lam_g) -> the upper triangle of the Lagrangian Hessian, made (or
+        deserialised) on first use."""
+        if self._hessian is None:
+            self._hessian = self._make_hessian()
+        return self._hessian
+
+    @property
+    def options(self) -> dict[str, ca.Function]:
+        """The derivative functions nlpsol takes: jac_g, grad_f and hess_lag."""
+        return dict(self._first, hess_lag=self.hessian())
+
+    def problem(self, hessian: bool = True) -> tuple[dict, dict]:
+        """(nlp dict for nlpsol, extra nlpsol options); without the Hessian for an L-BFGS
+        solver (`hessian` False)."""
+        derivatives = self.options if hessian else dict(self._first)
         return ({"x": self.X, "p": self.P, "f": self.F, "g": self.G},
-                dict(self.options, no_nlp_grad=True, calc_lam_p=False))
+                dict(derivatives, no_nlp_grad=True, calc_lam_p=False))
 
     def outputs(self) -> ca.Function:
         """(x, p) -> the knot quantities of :func:`derivative_pieces`' `outputs`."""

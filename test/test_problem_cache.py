@@ -111,3 +111,38 @@ def test_the_cache_directory_comes_from_the_environment_or_is_off(monkeypatch, t
 def problem_key(task) -> str:
     from hopper_planner.planner import structure_key
     return structure_key(task)
+
+
+def _hessian_made(planner: Planner, task) -> bool:
+    """Whether the compiled problem of `task` has made (or deserialised) its Hessian piece."""
+    pieces = planner.compile(task)[0].form.functions.pieces
+    return pieces.is_made("hess_lag" if "hess_lag" in pieces else "hess")
+
+
+@pytest.mark.parametrize("terrain", ["features", "grid"])
+def test_with_hessian_auto_the_hessian_is_made_only_when_needed(tmp_path, terrain):
+    """solver.hessian auto: neither a fresh build nor a disk-cache hit takes second derivatives
+    while L-BFGS solves; writing the entry makes the Hessian (it is on disk for a fallback),
+    and a fallback to the exact Hessian makes it."""
+    import dataclasses
+
+    base = with_schedule(load_task("obstacle"), 3, 8) if terrain == "features" else _ridge_task(0.4)
+    task = base.replace(solver=dataclasses.replace(base.solver, hessian="auto"))
+    disk = DiskCache(tmp_path, 512 * MB)
+    built = Planner(cache_size=1, disk_cache=disk)
+    plan = built.plan(task, store=False)
+    assert plan.solver.success and plan.solver.hessian == "limited-memory"
+    assert not _hessian_made(built, task)
+    built.store_pending()
+    assert _hessian_made(built, task)  # the entry holds it
+
+    restored = Planner(cache_size=1, disk_cache=disk)
+    again = restored.plan(task)
+    assert again.solver.build_source == "disk" and not _hessian_made(restored, task)
+    _same_plan(again, plan)
+
+    cut = task.replace(solver=dataclasses.replace(task.solver, quasi_newton_max_iterations=2))
+    fallback = Planner(cache_size=1, disk_cache=None)
+    late = fallback.plan(cut)
+    assert late.solver.success and late.solver.hessian == "exact", late.solver.message
+    assert _hessian_made(fallback, cut)

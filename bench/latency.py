@@ -2,6 +2,7 @@
 process, this client over DDS (its own ROS domain). Not a test: prints a table, writes JSON.
 
     .venv/bin/python bench/latency.py [--repeats 3] [--json bench/latency.json]
+                                      [--hessian exact|auto|limited-memory]
 
 Cases, each repeated (a fresh planner_node process per repeat; planner_node keeps compiled
 problems in memory only — docs/formulation.md "Disk cache" — so each process's first goal is
@@ -180,11 +181,11 @@ def odometry_along(client: Client, plan: MultiDOFJointTrajectory) -> tuple[Odome
     return odom, conv.stamp_key(odom.header.stamp)
 
 
-def one_process(cache: Path, log: Path) -> dict[str, dict[str, Any]]:
+def one_process(cache: Path, log: Path, node_args: list[str]) -> dict[str, dict[str, Any]]:
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), PYTHONUNBUFFERED="1",
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", **{ENV: str(cache)})
     with open(log, "ab") as sink:  # the node's console, for when a case fails
-        process = subprocess.Popen([str(BIN / "planner_node")], env=env, stdout=sink,
+        process = subprocess.Popen([str(BIN / "planner_node"), *node_args], env=env, stdout=sink,
                                    stderr=subprocess.STDOUT)
     context = Context()
     rclpy.init(context=context, domain_id=DOMAIN)
@@ -254,10 +255,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", type=Path, default=Path(__file__).with_suffix(".json"))
+    parser.add_argument("--hessian", choices=("exact", "auto", "limited-memory"),
+                        help="planner_node's solver.hessian (default: config/planner.yaml's)")
     args = parser.parse_args()
     cache = Path(tempfile.mkdtemp(prefix="hopper_latency_cache_"))
     log = cache / "planner_node.log"
-    runs = [one_process(cache, log) for _ in range(args.repeats)]
+    node_args = ["--ros-args", "-p", f"solver.hessian:={args.hessian}"] if args.hessian else []
+    runs = [one_process(cache, log, node_args) for _ in range(args.repeats)]
     cases = list(runs[0])
     table: dict[str, Any] = {}
     # process 1 apart: with a disk cache, the later processes would restore from it
@@ -276,7 +280,8 @@ def main() -> None:
               f"{row['solve_median_s']:8.3f} {row['iterations_median']:5.0f} "
               f"{row['warm_starts']:>2d}/{row['ok']:<2d}  "
               f"{','.join(row['build_sources'])}")
-    args.json.write_text(json.dumps({"cases": table, "runs": runs}, indent=1))
+    args.json.write_text(json.dumps({"hessian": args.hessian or "config", "cases": table,
+                                     "runs": runs}, indent=1))
     print(f"written {args.json}")
 
 

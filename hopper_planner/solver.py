@@ -184,7 +184,7 @@ class CompiledProblem:
         }
         form.output_function()  # built now, with the solver, not after every solve
         self._solvers: dict[bool, ca.Function] = {}
-        self.solver = self._solver(self.quasi_newton)  # the one a solve starts with
+        self._solver(self.quasi_newton)  # the one a solve starts with is made with the problem
         self._lock = threading.Lock()
 
     def _solver(self, quasi_newton: bool) -> ca.Function:

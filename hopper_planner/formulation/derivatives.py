@@ -92,8 +92,11 @@ class Pieces:
         return name in self._made or isinstance(self._makers[name], ca.Function)
 
     def serialised(self, name: str) -> str:
+        """The piece as text: an entry's own text when it was never deserialised."""
         maker = self._makers[name]
-        return maker if isinstance(maker, str) and name not in self._made else self[name].serialize()
+        if isinstance(maker, str) and name not in self._made:
+            return maker
+        return self[name].serialize()
 
 
 def derivative_pieces(x: ca.SX, p: ca.SX, f: Any, g: ca.SX, outputs: list,

@@ -49,14 +49,15 @@ def bound_violation(x: np.ndarray, g: np.ndarray, lbx: np.ndarray, ubx: np.ndarr
 
 class _IterationCallback(ca.Callback):
     """Counts iterations and asks IPOPT to stop (nonzero return) when the stop flag is set,
-    the deadline passed or a try's limit is reached, or — for a feasibility problem (zero
-    objective) — at the first iterate that meets every constraint and bound within
-    ``feasible_within``: any such point is a solution, and IPOPT would otherwise wander on for
-    tens of iterations (often out of feasibility again). An iterate within ``keep_within``
-    (the constraint tolerance) is kept; when a later one leaves that region, or ``grace``
-    iterations after the first none has reached ``feasible_within``, the best kept one is the
-    solution (gap 0.6 m met the tolerance at iteration 9, then wandered on to 59). While
-    IPOPT closes in (usually 1e-9 within two iterations) it goes on: the plan stays exact."""
+    the deadline passed (or would before another iteration as long as the last one ended),
+    a try's limit is reached, or — for a feasibility problem (zero objective) — at the first
+    iterate that meets every constraint and bound within ``feasible_within``: any such point
+    is a solution, and IPOPT would otherwise wander on for tens of iterations (often out of
+    feasibility again). An iterate within ``keep_within`` (the constraint tolerance) is kept;
+    when a later one leaves that region, or ``grace`` iterations after the first none has
+    reached ``feasible_within``, the best kept one is the solution (gap 0.6 m met the
+    tolerance at iteration 9, then wandered on to 59). While IPOPT closes in (usually 1e-9
+    within two iterations) it goes on: the plan stays exact."""
 
     def __init__(self, nx: int, ng: int, np_: int):
         ca.Callback.__init__(self)
@@ -74,6 +75,7 @@ class _IterationCallback(ca.Callback):
     def reset(self) -> None:
         """Forget the last solve's iterates and outcome flags."""
         self.iterations = 0
+        self.last_call: Optional[float] = None  # time.perf_counter() of the last iteration
         self.feasible_stop = self.out_of_time = self.out_of_iterations = self.stalled = False
         self.use_kept = False  # the solution is the kept iterate, not IPOPT's last
         self.best: list[float] = []  # smallest violation up to each iterate (ours, recomputed)
@@ -99,9 +101,14 @@ class _IterationCallback(ca.Callback):
 
     def eval(self, arg):
         self.iterations += 1
+        now = time.perf_counter()
+        # the last iteration's duration: one that would end past the deadline is not begun
+        # (a budget is the time until the answer, not until the last iteration starts)
+        step = now - self.last_call if self.last_call is not None else 0.0
+        self.last_call = now
         if self.stop is not None and self.stop.is_set():
             return [1]
-        if self.deadline is not None and time.perf_counter() > self.deadline:
+        if self.deadline is not None and now + step > self.deadline:
             self.out_of_time = True
             return [1]
         if self.limit is not None and self.iterations > self.limit.iterations:

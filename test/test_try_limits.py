@@ -82,3 +82,15 @@ def test_a_stalled_candidate_gives_way_to_the_next():
     assert first.steps == 4 and first.outcome == "failed" and "stalled after" in first.detail
     assert first.iterations < 60  # max_iterations_per_try is 100
     assert plan.solver.success and rest[-1].outcome == "chosen"
+
+
+def test_an_iteration_that_would_end_past_the_deadline_is_not_begun(monkeypatch):
+    """Iterations 1 s apart, a deadline 2.5 s after the first: the third (at 2 s) stops the
+    solve, since the next one would end at 3 s; a budget is the time until the answer."""
+    import hopper_planner.solver as solver
+
+    clock = iter(float(t) for t in range(100))
+    monkeypatch.setattr(solver.time, "perf_counter", lambda: next(clock))
+    cb = _callback(feasible_within=None)
+    cb.deadline = 2.5
+    assert _feed(cb, [1.0, 0.9, 0.8, 0.7, 0.6]) == 3 and cb.out_of_time

@@ -16,7 +16,8 @@ from hopper_planner.lru import LruCache
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.problem_cache import DiskCache
 from hopper_planner.schema import to_dict
-from hopper_planner.solver import STALLED_STATUS, CompiledProblem, StopFlag, TryLimit
+from hopper_planner.solver import (STALLED_STATUS, CompiledProblem, StopFlag, TryLimit,
+                                   accepted)
 from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import candidate_knots, recorded_schedule, search
 from hopper_planner.task import Task, with_schedule
@@ -220,9 +221,7 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
     violation, group, knot = form.constraints.worst(outcome.g)
     if bound_violation > violation:
         violation, group, knot = bound_violation, "variable_bounds", None
-    finite = bool(np.all(np.isfinite(outcome.x)))
-    converged = outcome.ipopt_success or outcome.feasible_stop
-    success = converged and finite and violation <= task.solver.constraint_tolerance
+    success = accepted(outcome, violation, task.solver.constraint_tolerance)
     if success:
         message = "plan satisfies every constraint within tolerance" + (
             " (first feasible iterate of the zero-cost problem)" if outcome.feasible_stop else "")

@@ -158,6 +158,13 @@ class SolveOutcome:
     fallback: str = ""           # why a limited-memory solve gave way to this exact one
 
 
+def accepted(outcome: SolveOutcome, violation: float, tolerance: float) -> bool:
+    """Whether a solve gave a plan: IPOPT converged (or the feasible stop), every value finite,
+    and the recomputed largest `violation` of constraints and bounds within `tolerance`."""
+    converged = outcome.ipopt_success or outcome.feasible_stop
+    return converged and bool(np.all(np.isfinite(outcome.x))) and violation <= tolerance
+
+
 class CompiledProblem:
     """IPOPT solvers for one formulation; thread-safe for one solve at a time.
 
@@ -232,14 +239,10 @@ class CompiledProblem:
         return second
 
     def _converged(self, outcome: "SolveOutcome", lbx: np.ndarray, ubx: np.ndarray) -> bool:
-        """Whether `outcome` is a plan (the rule of planner.extract_plan)."""
-        if not (outcome.ipopt_success or outcome.feasible_stop):
-            return False
-        if not np.all(np.isfinite(outcome.x)):
-            return False
+        """Whether `outcome` is a plan (:func:`accepted`)."""
         lbg, ubg = self.form.constraints.bounds()
         worst = bound_violation(outcome.x, outcome.g, lbx, ubx, lbg, ubg)
-        return worst <= self.options.constraint_tolerance
+        return accepted(outcome, worst, self.options.constraint_tolerance)
 
     def _solve(self, quasi_newton: bool, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray,
                ubx: np.ndarray, stop: Optional[StopFlag], deadline: Optional[float],

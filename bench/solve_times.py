@@ -7,9 +7,9 @@ Build = formulation + CasADi/IPOPT set-up (once per problem structure); solve = 
 from the automatic initial guess on the compiled problem, repeated; validate = the
 re-integration and every check of the first plan (hopper_planner.validation.validate, what
 the simulator node does per verdict), repeated; replan = a solve from the first plan's state
-REPLAN_ALONG s into it (hopper_planner.dense.start_along), warm-started from that plan
-(Planner.plan's warm_start, what planner_node does), repeated, with its iterations against
-the same replan from the guess.
+REPLAN_ALONG s into it (hopper_planner.dense.start_along), warm-started from that plan shifted
+in time (Planner.plan's warm_start and warm_along, what planner_node does), repeated, against
+the same replan warm-started unshifted and from the guess.
 """
 from __future__ import annotations
 
@@ -55,8 +55,10 @@ def bench_task(name: str, repeats: int, hessian: Optional[str] = None) -> dict:
         verdict = validate(concrete, first, task.validation)
         validations.append(time.perf_counter() - start)
     moved = dense.start_along(concrete, first, REPLAN_ALONG)
-    replans = [planner.plan(moved, warm_start=first) for _ in range(repeats)]
-    if not all(r.solver.success and r.solver.warm_start for r in replans):
+    replans = [planner.plan(moved, warm_start=first, warm_along=REPLAN_ALONG)
+               for _ in range(repeats)]
+    unshifted = [planner.plan(moved, warm_start=first) for _ in range(repeats)]
+    if not all(r.solver.success and r.solver.warm_start for r in replans + unshifted):
         raise SystemExit(f"{name}: a warm replan failed: {replans[-1].solver.message}")
     cold_replan = planner.plan(moved)
     return {
@@ -70,6 +72,10 @@ def bench_task(name: str, repeats: int, hessian: Optional[str] = None) -> dict:
         "replan_along_s": REPLAN_ALONG,
         "median_replan_solve_time_s": statistics.median(r.solver.solve_time_s for r in replans),
         "replan_iterations": statistics.median(r.solver.iterations for r in replans),
+        "replan_shift_s": replans[-1].solver.warm_shift_s,
+        "median_unshifted_replan_solve_time_s": statistics.median(
+            r.solver.solve_time_s for r in unshifted),
+        "unshifted_replan_iterations": statistics.median(r.solver.iterations for r in unshifted),
         "cold_replan_iterations": cold_replan.solver.iterations,
         "hessian": first.solver.hessian,
     }
@@ -86,7 +92,8 @@ def main() -> None:
     rows = [bench_task(name, args.repeats, args.hessian) for name in args.tasks]
     header = (f"{'task':12s} {'vars':>6s} {'cons':>6s} {'iter':>5s} {'build s':>8s} "
               f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s} "
-              f"{'validate s':>10s} {'replan s':>9s} {'it warm/cold':>12s} verdict")
+              f"{'validate s':>10s} {'replan s':>9s} {'unshifted':>9s} "
+              f"{'it warm/unshifted/cold':>22s} verdict")
     print(header)
     print("-" * len(header))
     for r in rows:
@@ -94,7 +101,9 @@ def main() -> None:
               f"{r['build_time_s']:8.3f} {r['median_solve_time_s']:15.3f} "
               f"{r['min_solve_time_s']:7.3f} {r['max_solve_time_s']:7.3f} {r['max_violation']:9.2e} "
               f"{r['median_validate_time_s']:10.3f} {r['median_replan_solve_time_s']:9.3f} "
-              f"{r['replan_iterations']:6.0f}/{r['cold_replan_iterations']:<5d} "
+              f"{r['median_unshifted_replan_solve_time_s']:9.3f} "
+              f"{r['replan_iterations']:10.0f}/{r['unshifted_replan_iterations']:.0f}"
+              f"/{r['cold_replan_iterations']:<5d} "
               f"{'FEASIBLE' if r['feasible'] else 'INFEASIBLE'}")
     meta = {"python": platform.python_version(), "casadi": casadi.__version__,
             "machine": platform.machine(), "processor_count": __import__("os").cpu_count()}

@@ -44,13 +44,16 @@ class SolverStats:
     build_source: str = ""  # "built", "disk" (restored from the disk cache) or "memory"
     warm_start: bool = False  # started from a previous plan's solution (Planner.plan warm_start)
     hessian: str = "exact"  # of the solve that gave the plan: "exact" or "limited-memory" (L-BFGS)
+    warm_shift_s: float = 0.0  # the warm start's solution shifted by this much in time (warm_along)
 
     def summary(self) -> str:
         where = f" ({self.worst_constraint} at knot {self.worst_knot})" if self.worst_constraint else ""
         return (f"{'succeeded' if self.success else 'FAILED'}: {self.status}, "
                 f"{self.iterations} iterations, build {self.build_time_s:.3f} s"
                 + (f" ({self.build_source})" if self.build_source else "")
-                + f", solve {self.solve_time_s:.3f} s" + (" (warm start)" if self.warm_start else "")
+                + f", solve {self.solve_time_s:.3f} s" + (
+                    "" if not self.warm_start else " (warm start)" if not self.warm_shift_s
+                    else f" (warm start shifted {self.warm_shift_s:.3f} s)")
                 + (" (L-BFGS)" if self.hessian == "limited-memory" else "")
                 + f", max violation {self.max_violation:.2e}{where}")
 

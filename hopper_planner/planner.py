@@ -21,6 +21,7 @@ from hopper_planner.solver import (STALLED_STATUS, CompiledProblem, StopFlag, Tr
 from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import candidate_knots, recorded_schedule, search
 from hopper_planner.task import Task, with_schedule
+from hopper_planner.warm_shift import shifted_solution
 
 
 def structure_key(task: Task) -> str:
@@ -95,7 +96,7 @@ class Planner:
         self.disk_warning = self.disk_cache.store(key, form.snapshot()) or ""
 
     def plan(self, task: Task, stop: Optional[StopFlag] = None, store: bool = True,
-             warm_start: Optional[Plan] = None) -> Plan:
+             warm_start: Optional[Plan] = None, warm_along: float = 0.0) -> Plan:
         """Solve `task` — choosing its schedule when it says ``auto`` — within
         ``solver.max_wall_time`` in all. The Plan's ``solver.success`` says whether it may be
         used; ``plan.schedule`` says which schedules were tried and why. Raises TaskError when
@@ -109,16 +110,21 @@ class Planner:
         paper's plans (bench/latency.py), and for a goal moved by up to 0.8 m
         (docs/formulation.md "Warm starts"). If that solve fails, the candidate is solved
         again from the guess in what is left of the budget. An automatic schedule tries the
-        warm plan's step count first; other candidates start from the guess."""
+        warm plan's step count first; other candidates start from the guess.
+
+        `warm_along`: how far (s) along `warm_start` the task's start lies (the robot's
+        progress since the plan's start state): its solution is shifted by that much in time
+        (hopper_planner.warm_shift) — 8 → 4 iterations for the gap 0.1 s along."""
         try:
-            return self._plan(task, stop, warm_start)
+            return self._plan(task, stop, warm_start, warm_along)
         finally:
             if store:
                 self.store_pending()
 
-    def _plan(self, task: Task, stop: Optional[StopFlag], warm: Optional[Plan]) -> Plan:
+    def _plan(self, task: Task, stop: Optional[StopFlag], warm: Optional[Plan],
+              along: float) -> Plan:
         plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
-            t, stop, deadline, limit, warm), lambda: stop is not None and stop.is_set(),
+            t, stop, deadline, limit, warm, along), lambda: stop is not None and stop.is_set(),
             prefer=_preferred_steps(task, warm))
         if plan is None:
             refused = [a for a in report.attempts if a.error is not None]
@@ -136,22 +142,23 @@ class Planner:
 
     def plan_schedule(self, task: Task, stop: Optional[StopFlag] = None,
                       deadline: Optional[float] = None, limit: Optional[TryLimit] = None,
-                      warm: Optional[Plan] = None) -> Plan:
+                      warm: Optional[Plan] = None, along: float = 0.0) -> Plan:
         """Solve `task` with its (concrete) schedule, stopping at `deadline` or at `limit`;
-        from `warm`'s solution when it is of this structure, or from its knots when it was read
-        from a file (no solution vector) and has this schedule's knots."""
+        from `warm`'s solution when it is of this structure (shifted `along` s in time when
+        it can be), or from its knots when it was read from a file (no solution vector) and
+        has this schedule's knots."""
         key = structure_key(task)
         problem, build_time, source = self.compile(task, key)
         form = problem.form
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         lbx, ubx = form.bounds(task)
         params = form.parameter_values(task)
-        x_warm = _warm_vector(form, task, key, warm)
+        x_warm, shift = _warm_vector(form, task, key, warm, along)
         if x_warm is not None and x_warm.shape == lbx.shape:
             x0 = np.clip(x_warm, lbx, ubx)  # the new goal's bounds (c) hold from the start
             outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit)
             plan = extract_plan(form, task, outcome, build_time, source)
-            plan.solver.warm_start = True
+            plan.solver.warm_start, plan.solver.warm_shift_s = True, shift
             if plan.solver.success or (stop is not None and stop.is_set()) or (
                     deadline is not None and time.perf_counter() >= deadline):
                 plan.solution = (key, outcome.x)
@@ -193,16 +200,20 @@ def _preferred_steps(task: Task, warm: Optional[Plan]) -> Optional[int]:
     return steps if plan_fits(concrete, warm) is None else None
 
 
-def _warm_vector(form: Formulation, task: Task, key: str, warm: Optional[Plan]
-                 ) -> Optional[np.ndarray]:
-    """The vector a solve of structure `key` may start from: `warm`'s solution when it is of
-    that structure; for a plan without one (read from a file) its knots, when they fit the
-    schedule; else None (the task's guess)."""
+def _warm_vector(form: Formulation, task: Task, key: str, warm: Optional[Plan], along: float
+                 ) -> tuple[Optional[np.ndarray], float]:
+    """The vector a solve of structure `key` may start from, and the time (s) it was shifted
+    by: `warm`'s solution when it is of that structure, shifted `along` s when it can be
+    (hopper_planner.warm_shift; else unshifted, 0); for a plan without one (read from a file)
+    its knots, when they fit the schedule; else None (the task's guess)."""
     if warm is None:
-        return None
+        return None, 0.0
     if warm.solution is not None:
-        return warm.solution[1] if warm.solution[0] == key else None
-    return guess_from_plan(form, task, warm) if plan_fits(task, warm) is None else None
+        if warm.solution[0] != key:
+            return None, 0.0
+        shifted = shifted_solution(form, task, warm, warm.solution[1], along)
+        return (warm.solution[1], 0.0) if shifted is None else (shifted, float(along))
+    return (guess_from_plan(form, task, warm) if plan_fits(task, warm) is None else None), 0.0
 
 
 def extract_plan(form: Formulation, task: Task, outcome, build_time: float,

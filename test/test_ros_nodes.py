@@ -491,6 +491,44 @@ def test_a_verdict_that_outruns_the_simulator_budget_says_so(system):
         assert simulator.set_parameters([Parameter("budget", value=budget)])[0].successful
 
 
+def test_a_plan_from_later_odometry_starts_from_the_last_plan_shifted_in_time(system):
+    """warm_start with odometry (issue 10): a goal planned from odometry stamped 0.1 s after
+    the odometry of the plan before starts from that plan's solution shifted by 0.1 s
+    (status value warm_shift_s)."""
+    planner, _, client = system
+    from nav_msgs.msg import Odometry
+    from rclpy.time import Duration as RclDuration
+
+    def odometry(t0, seconds, position, rotation):
+        odom = Odometry(header=client.header(), child_frame_id="base_link")
+        odom.header.stamp = (t0 + RclDuration(nanoseconds=int(seconds * 1e9))).to_msg()
+        odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = position
+        odom.pose.pose.orientation = rotation
+        client.odom_pub.publish(odom)
+        time.sleep(0.3)  # taken as the start before the goal that follows
+
+    def plan_goal():
+        start = len(client.states())
+        client.send_goal(0.0, 0.8, 0.0)
+        assert wait_for(_finished(client, start), TIMEOUT)
+        done = client.states()[-1]
+        assert done["state"] == "succeeded", done
+        return done
+
+    client.send_goal(0.0, 0.8, 0.0)
+    assert wait_for(lambda: client.states() and client.states()[-1]["state"] == "succeeded",
+                    TIMEOUT)
+    knot = client.last("plan").points[0].transforms[0]
+    xyz = (knot.translation.x, knot.translation.y, knot.translation.z)
+    t0 = planner.get_clock().now() - RclDuration(seconds=0.6)
+    odometry(t0, 0.0, xyz, knot.rotation)
+    plan_goal()                                          # from odometry at t0
+    odometry(t0, 0.1, (xyz[0], xyz[1] + 0.005, xyz[2]), knot.rotation)
+    shifted = plan_goal()                                # from odometry at t0 + 0.1 s
+    assert float(shifted["warm_shift_s"]) == pytest.approx(0.1, abs=1e-4), shifted
+    assert shifted["warm_start"] == "true"
+
+
 def test_replans_follow_odometry_at_a_bounded_rate_the_latest_state_winning(system):
     """replan.on_odometry: a burst of odometry along the current plan (10 at 50 Hz) replans
     the latest goal at most replan.max_rate times a second, and the plan that stands is the

@@ -388,7 +388,7 @@ def check_odometry(start: Any, stamp: tuple[int, int], last: Optional[tuple[int,
         raise conv.MessageError(
             f"stamped {(last[0] - stamp[0]) + (last[1] - stamp[1]) * 1e-9:.3f} s before the "
             "odometry in use (out of order)")
-    ahead = (stamp[0] * 1_000_000_000 + stamp[1] - now_ns) * 1e-9
+    ahead = (conv.key_ns(stamp) - now_ns) * 1e-9
     if ahead > max_future:
         raise conv.MessageError(f"stamped {ahead:.3f} s in the future (odometry.max_future "
                                 f"{max_future} s)")

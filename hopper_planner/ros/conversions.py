@@ -57,6 +57,11 @@ def stamp_key(stamp: Time) -> tuple[int, int]:
     return (int(stamp.sec), int(stamp.nanosec))
 
 
+def key_ns(key: tuple[int, int]) -> int:
+    """A stamp key (sec, nanosec) in nanoseconds."""
+    return key[0] * 1_000_000_000 + key[1]
+
+
 # -- height map <-> PointCloud2 ---------------------------------------------------------------
 
 def grid_to_pointcloud(grid: HeightGrid, header: Header) -> PointCloud2:

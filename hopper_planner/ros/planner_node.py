@@ -90,6 +90,7 @@ class Inputs:
     start_stamp: Optional[tuple[int, int]] = None  # (sec, nanosec) of the odometry start
     goal_time: tuple[int, int] = (0, 0)            # (sec, nanosec) of the goal pose
     warm: Optional[Plan] = None      # the latest plan, to start from (warm_start; same structure)
+    warm_along: float = 0.0          # s from warm's start state to this start (its shift in time)
 
     def same_request(self, other: "Inputs") -> bool:
         """Whether `other` asks for exactly this plan (same goal, start, map and settings)."""
@@ -135,6 +136,7 @@ class PlannerNode(common.SettingsNode):
         self._recent_plan_ns: deque[int] = deque(maxlen=outputs.PLANS_REMEMBERED)  # stamps given (ns)
         self._replan_due: Optional[str] = None   # why the latest goal should be replanned
         self._last_plan: Optional[Plan] = None   # the latest published (warm start of the next)
+        self._last_plan_start: Optional[tuple[int, int]] = None  # its odometry start's stamp
         self._last_replan_ns: Optional[int] = None
         self._replan_timer = self.create_timer(REPLAN_CHECK_PERIOD, self._on_replan_timer)
         latched = common.latched()
@@ -301,10 +303,11 @@ class PlannerNode(common.SettingsNode):
                     else self._published[1] if self._published is not None else None)
             if base is None:
                 return  # no goal yet
+            start_stamp = self._odometry_stamp if self._start is not None else None
+            warm, along = self._warm(settings, start_stamp)
             inputs = replace(base, settings=settings, grid=self._grid, grid_stamp=self._grid_stamp,
-                             start=self._start, start_stamp=(self._odometry_stamp
-                                                            if self._start is not None else None),
-                             warm=self._warm(settings))
+                             start=self._start, start_stamp=start_stamp, warm=warm,
+                             warm_along=along)
             if base.same_request(inputs):
                 return  # nothing it depends on moved
             self._last_replan_ns = now
@@ -351,10 +354,19 @@ class PlannerNode(common.SettingsNode):
             if settings["replan.on_odometry"]:
                 self._replan_due = "odometry {}.{:09d}".format(*stamp)
 
-    def _warm(self, settings: Settings) -> Optional[Plan]:
+    def _warm(self, settings: Settings, start_stamp: Optional[tuple[int, int]]
+              ) -> tuple[Optional[Plan], float]:
         """The plan a new request starts from (``warm_start``; the planner uses it only for a
-        schedule of its structure, else the task's guess). Called under the lock."""
-        return self._last_plan if settings["warm_start"] else None
+        schedule of its structure, else the task's guess) and how far along it (s) a start
+        stamped `start_stamp` lies: the time since that plan's odometry start, so that its
+        solution is shifted in time (0 without two odometry stamps, or a later one first).
+        Called under the lock."""
+        if not settings["warm_start"]:
+            return None, 0.0
+        if start_stamp is None or self._last_plan_start is None:
+            return self._last_plan, 0.0
+        along = (conv.key_ns(start_stamp) - conv.key_ns(self._last_plan_start)) * 1e-9
+        return self._last_plan, max(0.0, along)
 
     def _on_goal(self, msg: PoseStamped) -> None:
         if self._inactive("goal"):
@@ -373,9 +385,11 @@ class PlannerNode(common.SettingsNode):
                          goal_stamp=goal_stamp)
             return
         with self._lock:
+            start_stamp = self._odometry_stamp if self._start is not None else None
+            warm, along = self._warm(settings, start_stamp)
             inputs = Inputs(settings, goal, orientation, self._grid, self._grid_stamp, self._start,
-                            goal_stamp, self._odometry_stamp if self._start is not None else None,
-                            conv.stamp_key(msg.header.stamp), self._warm(settings))
+                            goal_stamp, start_stamp, conv.stamp_key(msg.header.stamp), warm,
+                            along)
             active = self._active
             published = self._published
         if active is not None and not active[0].stop.is_set() and active[1].same_request(inputs):
@@ -451,7 +465,7 @@ class PlannerNode(common.SettingsNode):
             goal = ", ".join(f"{v:.3f}" for v in task.goal.com)
             self._status("solving", f"planning to ({goal})", **about)
             plan = self._planner.plan(task, stop=request.stop, store=False,
-                                      warm_start=inputs.warm)
+                                      warm_start=inputs.warm, warm_along=inputs.warm_along)
         except HopperPlannerError as error:
             if request.stop.is_set():  # preempted before anything was solved
                 self._status("preempted", f"stopped for {request.stopped_by}", **about)
@@ -469,6 +483,7 @@ class PlannerNode(common.SettingsNode):
                   "build_source": stats.build_source,
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "warm_start": "true" if stats.warm_start else "false",
+                  "warm_shift_s": f"{stats.warm_shift_s:.4f}",
                   "hessian": stats.hessian,
                   "max_violation": f"{stats.max_violation:.3g}"}
         if plan.schedule is not None:
@@ -494,7 +509,7 @@ class PlannerNode(common.SettingsNode):
         values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
         with self._lock:
             self._published = (request, inputs, values["plan_stamp"])
-            self._last_plan = plan
+            self._last_plan, self._last_plan_start = plan, inputs.start_stamp
         values["duration_s"] = f"{plan.t[-1]:.4f}"
         text = f"plan to ({goal}) over {plan.t[-1]:.3f} s{note}"
         self.get_logger().info(f"request {request.id} solved in {stats.solve_time_s:.3f} s "
@@ -527,7 +542,7 @@ class PlannerNode(common.SettingsNode):
         configured start) the goal's, else now — nudged by nanoseconds past the stamp of a recent
         plan it equals (two goals from one start): the simulator pairs a plan's messages by it."""
         key = inputs.start_stamp or (inputs.goal_time if inputs.goal_time != (0, 0) else None)
-        ns = (key[0] * 1_000_000_000 + key[1] if key is not None
+        ns = (conv.key_ns(key) if key is not None
               else self.get_clock().now().nanoseconds)
         with self._lock:
             while ns in self._recent_plan_ns:

@@ -1,0 +1,79 @@
+"""The previous solution shifted in time: the warm start of a receding-horizon replan.
+
+A replan from the state `s` seconds along a plan keeps the plan's schedule (same knots, same
+contact pattern), so its solution vector fits the new NLP. Used as it is, its first phase
+still starts from the old start state: the start's dynamics rows are off by what the robot did
+in those `s` seconds. Shifted, the first contact phase's knots are spread over what is left of
+it, [s, T1] (T1 its end), and take the plan's dense motion there: the CoM and orientation of
+the quintic / Cayley interpolation (hopper_planner.dense), β by the inverse Cayley map of each
+new increment (eq. 15), the contact-force gains γ (eq. 4) linear in time as the plan's forces
+are between knots, and the interval durations (T1 - s) / K1. Every later knot keeps its
+values, so the motion after the first take-off is the plan's own.
+
+Only the first phase is shifted: a start past its end minus K1 · dt_min (the robot took off, or
+the phase would need intervals below the bound (i)) is not a shift of this schedule, and the
+solution is used unshifted.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from hopper_planner import dense
+from hopper_planner import quaternion as Q
+from hopper_planner.formulation import Formulation
+from hopper_planner.plan import Plan
+from hopper_planner.task import Task
+
+
+def shiftable(task: Task, plan: Plan, seconds: float) -> bool:
+    """Whether the first contact phase of `plan` (on `task`'s schedule) outlasts `seconds` by
+    at least K1 · dt_min, and the plan has the knot velocities its dense motion needs."""
+    first = task.phases.phases[0]
+    if not seconds > 0.0 or plan.velocity.shape != plan.com.shape:
+        return False
+    rest = float(plan.t[first.end]) - float(seconds)
+    return rest >= (first.end - first.start) * task.schedule.dt_min
+
+
+def shifted_solution(form: Formulation, task: Task, plan: Plan, x: np.ndarray,
+                     seconds: float) -> Optional[np.ndarray]:
+    """Solution vector `x` (n,) of `plan` with its first contact phase shifted to start
+    `seconds` into the plan (module docstring); None when it cannot be (:func:`shiftable`).
+    `task` is the replan's task (same schedule); `x` is not modified."""
+    if not shiftable(task, plan, seconds):
+        return None
+    ph = task.phases
+    end = ph.phases[0].end  # the first take-off knot; knots 0..end are respaced
+    t_end = float(plan.t[end])
+    times = np.linspace(float(seconds), t_end, end + 1)  # (end + 1,)
+    motion = dense.sample(plan, task.robot, times)
+    v = form.variables.unpack(np.array(x, float, copy=True))  # unpack gives views of its input
+    # rows of com/quat are knots 1..N; knot 0 is the start (parameters of the NLP)
+    quats = motion.quat_wxyz.copy()
+    quats[-1] = v["quat"][end - 1]  # the take-off knot, exactly and with its sign
+    for k in range(end - 1, -1, -1):  # one hemisphere along the phase, ending at x's sign
+        if np.dot(quats[k], quats[k + 1]) < 0.0:
+            quats[k] = -quats[k]
+    v["com"][:end - 1] = motion.com[1:end]
+    v["quat"][:end - 1] = quats[1:end]
+    v["beta"][:end] = Q.cayley_inverse(Q.multiply(Q.conjugate(quats[:-1]), quats[1:]))
+    v["dt"][:end] = (t_end - float(seconds)) / end
+    _shift_gains(v["gamma"], ph.contact_set, end, plan, times)
+    return form.variables.pack(v)
+
+
+def _shift_gains(gamma: np.ndarray, contact_set: tuple[int, ...], end: int, plan: Plan,
+                 times: np.ndarray) -> None:
+    """γ rows (len(contact_set), 4) of the first phase's knots, in place: linear in time
+    between the plan's knots, as its forces are; the take-off knot has no γ (it is in the
+    landing set) and its force, the plan's, ends the interpolation."""
+    rows = [i for i, k in enumerate(contact_set) if k < end]
+    old = gamma[rows]  # (end, 4) at the plan's knot times t[0..end-1]
+    scale = np.linalg.norm(plan.force[end - 1])
+    last = old[-1] * (np.linalg.norm(plan.force[end]) / scale if scale > 0.0 else 0.0)
+    knots_t = np.asarray(plan.t[:end + 1], float)
+    table = np.vstack([old, last])  # (end + 1, 4)
+    for j in range(gamma.shape[1]):
+        gamma[rows, j] = np.interp(times[:end], knots_t, table[:, j])

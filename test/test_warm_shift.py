@@ -1,0 +1,85 @@
+"""The previous solution shifted in time (hopper_planner/warm_shift.py, issue 10): a replan
+from the state s seconds along a plan starts from the plan's solution with its first stance
+respaced over [s, T1]."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hopper_planner import dense
+from hopper_planner.schedule_search import concrete_task
+from hopper_planner.solver import bound_violation
+from hopper_planner.warm_shift import shifted_solution
+
+ALONG = 0.1  # s: the replan of issue 10
+
+
+def _violation(form, task, x: np.ndarray) -> float:
+    """Largest violation of `task`'s constraints and bounds at x (n,)."""
+    g = np.asarray(form.constraint_function()(x, form.parameter_values(task))).ravel()
+    lbx, ubx = form.bounds(task)
+    lbg, ubg = form.constraints.bounds()
+    return bound_violation(x, g, lbx, ubx, lbg, ubg)
+
+
+@pytest.fixture(scope="module")
+def gap_replan(solved, planner):
+    """(moved task, plan, its formulation): the gap plan and the task from 0.1 s along it."""
+    task, plan = solved["gap"]
+    concrete = concrete_task(task, plan)
+    moved = dense.start_along(concrete, plan, ALONG)
+    form = planner.compile(moved, plan.solution[0])[0].form
+    return moved, plan, form
+
+
+def test_the_shifted_first_stance_is_the_plan_s_motion_over_what_is_left_of_it(gap_replan):
+    """Knots 0..T1 of the shift are the plan's dense motion at s + k (T1 - s) / K1, their
+    durations sum to T1 - s, and every variable after the first take-off is the plan's own."""
+    moved, plan, form = gap_replan
+    x = plan.solution[1].copy()
+    shifted = shifted_solution(form, moved, plan, x, ALONG)
+    assert np.array_equal(x, plan.solution[1])                   # the plan is not modified
+    end = moved.phases.phases[0].end
+    new, old = form.variables.unpack(shifted), form.variables.unpack(x)
+    assert np.isclose(new["dt"][:end].sum(), plan.t[end] - ALONG, atol=1e-12)
+    times = np.linspace(ALONG, plan.t[end], end + 1)
+    expect = dense.sample(plan, moved.robot, times)
+    assert np.allclose(new["com"][:end - 1], expect.com[1:end], atol=1e-12)
+    for name in ("com", "quat", "beta", "dt"):
+        assert np.array_equal(new[name][end:], old[name][end:]), name
+    for name in ("stance", "flight_foot", "limb_velocity"):
+        assert np.array_equal(new[name], old[name]), name
+
+
+def test_the_shifted_solution_is_nearer_feasible_and_converges_in_fewer_iterations(
+        gap_replan, planner):
+    """From the new start the shifted vector violates the replan's constraints far less than
+    the unshifted solution (largest row, measured: gap 0.95 → 0.18, obstacle 0.78 → 0.20; the
+    unshifted one's is the start's momentum, the shifted one's the dynamics at the take-off,
+    where the respaced stance meets the plan's flight), and the replan from it converges in
+    fewer iterations (gap: 4 against 8 measured)."""
+    moved, plan, form = gap_replan
+    lbx, ubx = form.bounds(moved)
+    x = plan.solution[1]
+    shifted = shifted_solution(form, moved, plan, x, ALONG)
+    before = _violation(form, moved, np.clip(x, lbx, ubx))
+    after = _violation(form, moved, np.clip(shifted, lbx, ubx))
+    assert after < 0.5 * before, (after, before)
+    warm = planner.plan(moved, warm_start=plan)
+    shift = planner.plan(moved, warm_start=plan, warm_along=ALONG)
+    assert warm.solver.success and shift.solver.success, shift.solver.message
+    assert shift.solver.warm_shift_s == ALONG and warm.solver.warm_shift_s == 0.0
+    assert shift.solver.iterations < warm.solver.iterations
+    assert np.allclose(shift.com[0], moved.initial.com, atol=1e-12)
+
+
+def test_a_start_past_what_the_first_stance_can_give_up_is_not_shifted(gap_replan, planner):
+    """A start later than T1 - K1 · dt_min (its intervals would break bound (i)) is no shift
+    of this schedule: the solution is used as it is, and the plan says it was not shifted."""
+    moved, plan, form = gap_replan
+    end = moved.phases.phases[0].end
+    late = float(plan.t[end]) - end * moved.schedule.dt_min + 1e-6
+    assert shifted_solution(form, moved, plan, plan.solution[1], late) is None
+    assert shifted_solution(form, moved, plan, plan.solution[1], 0.0) is None
+    replan = planner.plan(moved, warm_start=plan, warm_along=late)
+    assert replan.solver.warm_start and replan.solver.warm_shift_s == 0.0

@@ -17,8 +17,9 @@ at its start, so a node that used it again would show "disk" builds after repeat
 - ``new map, other size``: a map 0.4 m wider (another window: another structure);
 - ``replan 0.1 s along``: replan.on_odometry on; an Odometry with the current plan's state
   0.1 s into it (position, orientation, velocity, body rate from ~/plan's points); the latency
-  is odometry -> plan stamped with it. The node starts the replan from the replanned plan's
-  solution (warm start).
+  is odometry -> plan stamped with it. The odometry is stamped with that knot's time, so
+  the node starts the replan from the replanned plan's solution shifted by it (warm start,
+  status warm_shift_s).
 Latency = publish of the input -> arrival of ~/plan here; build and solve are the node's own
 status values (build_source says memory, disk or built; warm: how many of the runs started
 from the previous plan's solution).
@@ -155,7 +156,8 @@ def measure(client: Client, send) -> dict[str, Any]:
             "solve_s": float(final.get("solve_time_s", "nan")),
             "iterations": int(final.get("iterations", "-1")),
             "build_source": final.get("build_source", ""),
-            "warm_start": final.get("warm_start", "") == "true"}
+            "warm_start": final.get("warm_start", "") == "true",
+            "warm_shift_s": float(final.get("warm_shift_s", "0"))}
 
 
 def send_goal(client: Client, y: float) -> None:
@@ -164,7 +166,8 @@ def send_goal(client: Client, y: float) -> None:
 
 
 def odometry_along(client: Client, plan: MultiDOFJointTrajectory) -> tuple[Odometry, tuple]:
-    """The plan's state at the knot nearest ALONG s into it, as body-frame Odometry."""
+    """The plan's state at the knot nearest ALONG s into it, as body-frame Odometry stamped
+    with that knot's time (the plan's stamp is its start state's time)."""
     times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec
                       for p in plan.points])
     point = plan.points[int(np.argmin(np.abs(times - ALONG)))]
@@ -173,6 +176,8 @@ def odometry_along(client: Client, plan: MultiDOFJointTrajectory) -> tuple[Odome
     v = Q.rotate_inverse(q, np.array([twist.linear.x, twist.linear.y, twist.linear.z]))
     w = Q.rotate_inverse(q, np.array([twist.angular.x, twist.angular.y, twist.angular.z]))
     odom = Odometry(header=client.header(), child_frame_id="base_link")
+    odom.header.stamp = conv.stamp_plus(plan.header.stamp, float(
+        point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec))
     odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
         pose.translation.x, pose.translation.y, pose.translation.z)
     odom.pose.pose.orientation = pose.rotation
@@ -248,7 +253,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "solve_median_s": statistics.median(pick("solve_s")),
             "iterations_median": statistics.median(pick("iterations")),
             "build_sources": sorted(set(pick("build_source"))),
-            "warm_starts": sum(pick("warm_start"))}
+            "warm_starts": sum(pick("warm_start")),
+            "shifted": sum(1 for r in ok if r.get("warm_shift_s", 0.0) > 0.0)}
 
 
 def main() -> None:
@@ -270,7 +276,7 @@ def main() -> None:
         later = [r[case] for r in runs[1:]] if len(runs) > 1 else [runs[0][case]]
         table[case + (", processes 2+" if len(runs) > 1 else "")] = summarise(later)
     print(f"{'case':44s} {'ok':>5s} {'median s':>9s} {'max s':>7s} {'build s':>8s} "
-          f"{'solve s':>8s} {'iter':>5s} {'warm':>5s}  source")
+          f"{'solve s':>8s} {'iter':>5s} {'warm':>5s} {'shift':>5s}  source")
     for name, row in table.items():
         if not row.get("ok"):
             print(f"{name:44s} {row.get('ok', 0)}/{row['runs']}  no plan")
@@ -278,7 +284,7 @@ def main() -> None:
         print(f"{name:44s} {row['ok']}/{row['runs']:<3d} {row['latency_median_s']:9.3f} "
               f"{row['latency_max_s']:7.3f} {row['build_median_s']:8.3f} "
               f"{row['solve_median_s']:8.3f} {row['iterations_median']:5.0f} "
-              f"{row['warm_starts']:>2d}/{row['ok']:<2d}  "
+              f"{row['warm_starts']:>2d}/{row['ok']:<2d} {row['shifted']:>2d}/{row['ok']:<2d}  "
               f"{','.join(row['build_sources'])}")
     args.json.write_text(json.dumps({"hessian": args.hessian or "config", "cases": table,
                                      "runs": runs}, indent=1))

@@ -7,8 +7,11 @@ in those `s` seconds. Shifted, the first contact phase's knots are spread over w
 it, [s, T1] (T1 its end), and take the plan's dense motion there: the CoM and orientation of
 the quintic / Cayley interpolation (hopper_planner.dense), β by the inverse Cayley map of each
 new increment (eq. 15), the contact-force gains γ (eq. 4) linear in time as the plan's forces
-are between knots, and the interval durations (T1 - s) / K1. Every later knot keeps its
-values, so the motion after the first take-off is the plan's own.
+are between knots, and interval durations that sum to T1 - s with the plan's spacing kept in
+shape (:func:`_respaced`). Every later knot keeps its values, so the motion after the first
+take-off is the plan's own. Measured (bench/solve_times.py, 0.1 s along): iterations shifted /
+unshifted gap 3 / 8, obstacle 3 / 5, somersault 4 / 5, their rest-goal tasks 4 / 13, 8 / 8,
+8 / 9.
 
 Only the first phase is shifted: a start past its end minus K1 · dt_min (the robot took off, or
 the phase would need intervals below the bound (i)) is not a shift of this schedule, and the
@@ -47,7 +50,8 @@ def shifted_solution(form: Formulation, task: Task, plan: Plan, x: np.ndarray,
     ph = task.phases
     end = ph.phases[0].end  # the first take-off knot; knots 0..end are respaced
     t_end = float(plan.t[end])
-    times = np.linspace(float(seconds), t_end, end + 1)  # (end + 1,)
+    times = _respaced(np.asarray(plan.t[:end + 1], float), float(seconds),
+                      task.schedule.dt_min)  # (end + 1,)
     motion = dense.sample(plan, task.robot, times)
     v = form.variables.unpack(np.array(x, float, copy=True))  # unpack gives views of its input
     # rows of com/quat are knots 1..N; knot 0 is the start (parameters of the NLP)
@@ -59,9 +63,20 @@ def shifted_solution(form: Formulation, task: Task, plan: Plan, x: np.ndarray,
     v["com"][:end - 1] = motion.com[1:end]
     v["quat"][:end - 1] = quats[1:end]
     v["beta"][:end] = Q.cayley_inverse(Q.multiply(Q.conjugate(quats[:-1]), quats[1:]))
-    v["dt"][:end] = (t_end - float(seconds)) / end
+    v["dt"][:end] = np.diff(times).reshape(v["dt"][:end].shape)
     _shift_gains(v["gamma"], ph.contact_set, end, plan, times)
     return form.variables.pack(v)
+
+
+def _respaced(knots_t: np.ndarray, seconds: float, dt_min: float) -> np.ndarray:
+    """Knot times (K1 + 1,) of a first phase over [seconds, T1] with the plan's spacing
+    `knots_t` (K1 + 1,) kept in shape: every interval's excess over dt_min shrunk by one factor
+    (the plan's short intervals, near the take-off, stay its short ones; none below dt_min,
+    which a uniform spacing would not keep: 11 against 7 iterations on a ridge map's replan)."""
+    dt = np.diff(knots_t)
+    slack = knots_t[-1] - dt.size * dt_min
+    factor = (knots_t[-1] - seconds - dt.size * dt_min) / slack if slack > 0.0 else 0.0
+    return seconds + np.concatenate([[0.0], np.cumsum(dt_min + (dt - dt_min) * factor)])
 
 
 def _shift_gains(gamma: np.ndarray, contact_set: tuple[int, ...], end: int, plan: Plan,

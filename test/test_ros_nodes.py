@@ -493,8 +493,8 @@ def test_a_verdict_that_outruns_the_simulator_budget_says_so(system):
 
 def test_a_plan_from_later_odometry_starts_from_the_last_plan_shifted_in_time(system):
     """warm_start with odometry (issue 10): a goal planned from odometry stamped 0.1 s after
-    the odometry of the plan before starts from that plan's solution shifted by 0.1 s
-    (status value warm_shift_s)."""
+    the plan before (stamped with its own odometry start) starts from that plan's solution
+    shifted by 0.1 s (status value warm_shift_s)."""
     planner, _, client = system
     from nav_msgs.msg import Odometry
     from rclpy.time import Duration as RclDuration

@@ -33,16 +33,21 @@ def gap_replan(solved, planner):
 
 
 def test_the_shifted_first_stance_is_the_plan_s_motion_over_what_is_left_of_it(gap_replan):
-    """Knots 0..T1 of the shift are the plan's dense motion at s + k (T1 - s) / K1, their
-    durations sum to T1 - s, and every variable after the first take-off is the plan's own."""
+    """The first stance's intervals of the shift sum to T1 - s, none below dt_min, each one's
+    excess over dt_min the plan's shrunk by one factor; its knots are the plan's dense motion
+    at those times; every variable after the first take-off is the plan's own."""
     moved, plan, form = gap_replan
     x = plan.solution[1].copy()
     shifted = shifted_solution(form, moved, plan, x, ALONG)
     assert np.array_equal(x, plan.solution[1])                   # the plan is not modified
     end = moved.phases.phases[0].end
     new, old = form.variables.unpack(shifted), form.variables.unpack(x)
-    assert np.isclose(new["dt"][:end].sum(), plan.t[end] - ALONG, atol=1e-12)
-    times = np.linspace(ALONG, plan.t[end], end + 1)
+    dt, dt_plan, dt_min = new["dt"][:end].ravel(), np.diff(plan.t[:end + 1]), moved.schedule.dt_min
+    assert np.isclose(dt.sum(), plan.t[end] - ALONG, atol=1e-12)
+    assert dt.min() >= dt_min - 1e-12
+    factor = (dt - dt_min) / (dt_plan - dt_min)
+    assert np.allclose(factor, factor[0], atol=1e-9) and 0.0 < factor[0] < 1.0, factor
+    times = ALONG + np.concatenate([[0.0], np.cumsum(dt)])
     expect = dense.sample(plan, moved.robot, times)
     assert np.allclose(new["com"][:end - 1], expect.com[1:end], atol=1e-12)
     for name in ("com", "quat", "beta", "dt"):
@@ -54,17 +59,17 @@ def test_the_shifted_first_stance_is_the_plan_s_motion_over_what_is_left_of_it(g
 def test_the_shifted_solution_is_nearer_feasible_and_converges_in_fewer_iterations(
         gap_replan, planner):
     """From the new start the shifted vector violates the replan's constraints far less than
-    the unshifted solution (largest row, measured: gap 0.95 → 0.18, obstacle 0.78 → 0.20; the
-    unshifted one's is the start's momentum, the shifted one's the dynamics at the take-off,
-    where the respaced stance meets the plan's flight), and the replan from it converges in
-    fewer iterations (gap: 4 against 8 measured)."""
+    the unshifted solution (largest row, measured: gap 0.95 → 0.073, obstacle 0.78 → 0.090;
+    the unshifted one's is the start's momentum, the shifted one's the rotational dynamics
+    inside the respaced stance), and the replan from it converges in fewer iterations (gap:
+    3 against 8 measured)."""
     moved, plan, form = gap_replan
     lbx, ubx = form.bounds(moved)
     x = plan.solution[1]
     shifted = shifted_solution(form, moved, plan, x, ALONG)
     before = _violation(form, moved, np.clip(x, lbx, ubx))
     after = _violation(form, moved, np.clip(shifted, lbx, ubx))
-    assert after < 0.5 * before, (after, before)
+    assert after < 0.2 * before, (after, before)
     warm = planner.plan(moved, warm_start=plan)
     shift = planner.plan(moved, warm_start=plan, warm_along=ALONG)
     assert warm.solver.success and shift.solver.success, shift.solver.message

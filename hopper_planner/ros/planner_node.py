@@ -136,7 +136,7 @@ class PlannerNode(common.SettingsNode):
         self._recent_plan_ns: deque[int] = deque(maxlen=outputs.PLANS_REMEMBERED)  # stamps given (ns)
         self._replan_due: Optional[str] = None   # why the latest goal should be replanned
         self._last_plan: Optional[Plan] = None   # the latest published (warm start of the next)
-        self._last_plan_start: Optional[tuple[int, int]] = None  # its odometry start's stamp
+        self._last_plan_start: Optional[tuple[int, int]] = None  # its stamp: its start's time
         self._last_replan_ns: Optional[int] = None
         self._replan_timer = self.create_timer(REPLAN_CHECK_PERIOD, self._on_replan_timer)
         latched = common.latched()
@@ -358,9 +358,9 @@ class PlannerNode(common.SettingsNode):
               ) -> tuple[Optional[Plan], float]:
         """The plan a new request starts from (``warm_start``; the planner uses it only for a
         schedule of its structure, else the task's guess) and how far along it (s) a start
-        stamped `start_stamp` lies: the time since that plan's odometry start, so that its
-        solution is shifted in time (0 without two odometry stamps, or a later one first).
-        Called under the lock."""
+        stamped `start_stamp` lies: the time since that plan's stamp (its start state's time,
+        :meth:`plan_stamp`), so that its solution is shifted in time (0 without an odometry
+        start, or for one stamped before the plan). Called under the lock."""
         if not settings["warm_start"]:
             return None, 0.0
         if start_stamp is None or self._last_plan_start is None:
@@ -509,7 +509,7 @@ class PlannerNode(common.SettingsNode):
         values["plan_stamp"] = f"{stamp.sec}.{stamp.nanosec:09d}"
         with self._lock:
             self._published = (request, inputs, values["plan_stamp"])
-            self._last_plan, self._last_plan_start = plan, inputs.start_stamp
+            self._last_plan, self._last_plan_start = plan, conv.stamp_key(stamp)
         values["duration_s"] = f"{plan.t[-1]:.4f}"
         text = f"plan to ({goal}) over {plan.t[-1]:.3f} s{note}"
         self.get_logger().info(f"request {request.id} solved in {stats.solve_time_s:.3f} s "

@@ -101,6 +101,28 @@ def test_grid_envelope_never_below_dilated_bilinear_terrain(dilation):
     assert np.all(envelope >= _dilated_sharp(terrain, points, dilation, n=41) - 1e-9)
 
 
+def test_disk_bounds_are_the_largest_cell_meeting_each_disk():
+    """Step 1 of the grid envelope (terrain/grid_envelope.py), against brute force: at every
+    node, for several radii at once (they share their row filters), the largest value of the
+    cells meeting the disk — cell i spans nodes i..i+1, edge cells repeated beyond the map.
+    The envelope tests above keep a margin; a disk one cell too narrow passes them, not this."""
+    from hopper_planner.terrain.grid_envelope import disk_bounds
+
+    rng = np.random.default_rng(4)
+    cells = rng.normal(size=(9, 12))
+    radii = [0.0, 0.8, 1.0, 2.3, 3.5]
+    pad = 5
+    padded = np.pad(cells, pad, mode="edge")
+    for radius, got in zip(radii, disk_bounds(cells, radii)):
+        expect = np.full((cells.shape[0] + 1, cells.shape[1] + 1), -np.inf)
+        rows, cols = np.indices(padded.shape) - pad
+        for q in np.ndindex(*expect.shape):
+            gaps = [np.maximum(np.maximum(a, -a - 1), 0)  # cells between node and cell, per axis
+                    for a in (rows - q[0], cols - q[1])]
+            expect[q] = padded[gaps[0] ** 2 + gaps[1] ** 2 <= radius ** 2].max()
+        assert np.array_equal(got, expect), radius
+
+
 def test_grid_surface_is_exact_on_flat_ground_and_smooth_elsewhere():
     heights = np.zeros((40, 40))
     heights[:, 25:] = 0.3  # a step

@@ -91,27 +91,34 @@ def cell_extremes(heights: np.ndarray, upper: bool = True) -> np.ndarray:
     return pick(pick(heights[:-1, :-1], heights[:-1, 1:]), pick(heights[1:, :-1], heights[1:, 1:]))
 
 
-def disk_bound(cell_max: np.ndarray, radius_cells: float) -> np.ndarray:
-    """At every node (rows, cols) of the cells `cell_max` (rows - 1, cols - 1): the largest
-    value of the cells that meet the disk of `radius_cells` (in cells) around the node. Cells
-    beyond the map repeat its edge cells."""
+def disk_bounds(cell_max: np.ndarray, radii: list[float]) -> list[np.ndarray]:
+    """For each radius (in cells) of `radii`, at every node (rows, cols) of the cells
+    `cell_max` (rows - 1, cols - 1): the largest value of the cells that meet the disk of that
+    radius around the node. Cells beyond the map repeat its edge cells. The disk is a stack of
+    rows, each a 1-D maximum filter of the map; a filter of one half-width serves every row
+    and every radius that needs it (made once: a grid's envelope levels share most of them,
+    half the time of one set of filters per radius)."""
     rows, cols = cell_max.shape[0] + 1, cell_max.shape[1] + 1
-    pad = int(np.floor(radius_cells)) + 1
-    padded = np.pad(cell_max, pad, mode="edge")
-    out = np.full((rows, cols), -np.inf)
+    pad = int(np.floor(max(radii))) + 1
+    padded = np.pad(cell_max, pad, mode="edge")  # edge cells repeated, as the filters' "nearest"
     filtered: dict[int, np.ndarray] = {}
-    # cell i spans nodes i..i+1: seen from node q, offset a = i - q lies max(a, -a-1, 0) cells away
-    for b in range(-pad, pad):
-        dy = max(b, -b - 1, 0)
-        if dy > radius_cells:
-            continue
-        half = int(np.floor(np.sqrt(radius_cells ** 2 - dy ** 2)))
-        if half not in filtered:
-            # an even window 2 half + 2 at origin 0 covers cell columns [c - half - 1, c + half]
-            filtered[half] = ndimage.maximum_filter1d(padded, size=2 * half + 2, axis=1,
-                                                      mode="nearest")
-        np.maximum(out, filtered[half][pad + b:pad + b + rows, pad:pad + cols], out=out)
-    return out
+    bounds = []
+    for radius in radii:
+        out = np.full((rows, cols), -np.inf)
+        # cell i spans nodes i..i+1: seen from node q, offset a = i - q lies max(a, -a-1, 0)
+        # cells away
+        for b in range(-pad, pad):
+            dy = max(b, -b - 1, 0)
+            if dy > radius:
+                continue
+            half = int(np.floor(np.sqrt(radius ** 2 - dy ** 2)))
+            if half not in filtered:
+                # an even window 2 half + 2 at origin 0 covers cell columns [c - half - 1, c + half]
+                filtered[half] = ndimage.maximum_filter1d(padded, size=2 * half + 2, axis=1,
+                                                          mode="nearest")
+            np.maximum(out, filtered[half][pad + b:pad + b + rows, pad:pad + cols], out=out)
+        bounds.append(out)
+    return bounds
 
 
 def envelope_levels(heights: np.ndarray, resolution: float, lattice: SplineLattice,
@@ -126,8 +133,7 @@ def envelope_levels(heights: np.ndarray, resolution: float, lattice: SplineLatti
     else:
         step, window = resolution, 2 * (2 * lattice.down + 1) + 1
     levels = []
-    for d in dilations:
-        bound = disk_bound(cells, (d + step / np.sqrt(2.0)) / step)
+    for bound in disk_bounds(cells, [(d + step / np.sqrt(2.0)) / step for d in dilations]):
         coeffs = ndimage.maximum_filter(bound, size=window, mode="nearest")
         if lattice.down > 1:  # the node nearest each block centre
             rows, cols = lattice.shape

@@ -146,9 +146,8 @@ def knot_velocities(mass: float, gravity: float, com: np.ndarray, dt: np.ndarray
     dt (N,), left/right force impulses (N, 3) -> (N+1, 3)."""
     n = dt.shape[0]
     out = np.empty((n + 1, 3))
-    for k in range(n):
-        out[k] = translational_momentum_after(mass, gravity, com[k], com[k + 1], dt[k],
-                                              left[k]) / mass
+    # the backend's components carry the knots as a batch dimension: one call for all
+    out[:n] = translational_momentum_after(mass, gravity, com[:-1], com[1:], dt, left) / mass
     out[n] = translational_momentum_before(mass, gravity, com[n - 1], com[n], dt[n - 1],
                                            right[n - 1]) / mass
     return out
@@ -160,8 +159,7 @@ def knot_angular_velocities(inertia: np.ndarray, alpha: np.ndarray, dt: np.ndarr
     -> (N+1, 3). Π_k = P⁺(α_k) - F⁻_k, and Π_N = P⁻(α_{N-1}) + F⁺_{N-1} at the last knot."""
     n = dt.shape[0]
     out = np.empty((n + 1, 3))
-    for k in range(n):
-        out[k] = (body_momentum_after(inertia, alpha[k], dt[k]) - left[k]) / inertia
+    out[:n] = (body_momentum_after(inertia, alpha, dt) - left) / inertia  # batched over knots
     out[n] = (body_momentum_before(inertia, alpha[n - 1], dt[n - 1]) + right[n - 1]) / inertia
     return out
 

@@ -81,6 +81,10 @@ solver:
   limited_memory_history: 20             # L-BFGS pairs kept (IPOPT's 6: 33/38 against 34/38)
   quasi_newton_max_iterations: 100       # the L-BFGS solve gives way to the exact one after this many
                                          # iterations, or once it stalls (schedule.stall_*)
+  polish_steps: 3                        # a feasibility problem's plan kept short of feasible_stop_tolerance
+                                         # (up to constraint_tolerance / 2) is projected onto its
+                                         # constraints by at most this many Gauss-Newton steps (0: off)
+  polish_regularisation: 1.0e-12         # added to J J^T in those steps (dependent rows stay solvable)
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces

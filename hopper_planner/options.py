@@ -35,6 +35,8 @@ class SolverOptions:
     hessian: Literal["auto", "exact", "limited-memory"] = field()
     limited_memory_history: int = field(metadata=spec(ge=1))
     quasi_newton_max_iterations: int = field(metadata=spec(ge=1))
+    polish_steps: int = field(metadata=spec(ge=0))
+    polish_regularisation: float = field(metadata=spec(gt=0.0))
 
     def check(self, key: str) -> None:
         if self.feasible_stop_tolerance > self.constraint_tolerance:

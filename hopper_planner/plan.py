@@ -45,6 +45,7 @@ class SolverStats:
     warm_start: bool = False  # started from a previous plan's solution (Planner.plan warm_start)
     hessian: str = "exact"  # of the solve that gave the plan: "exact" or "limited-memory" (L-BFGS)
     warm_shift_s: float = 0.0  # the warm start's solution shifted by this much in time (warm_along)
+    polish_steps: int = 0  # Gauss-Newton steps that projected a kept iterate onto the constraints
 
     def summary(self) -> str:
         where = f" ({self.worst_constraint} at knot {self.worst_knot})" if self.worst_constraint else ""

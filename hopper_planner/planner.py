@@ -236,6 +236,9 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
     if success:
         message = "plan satisfies every constraint within tolerance" + (
             " (first feasible iterate of the zero-cost problem)" if outcome.feasible_stop else "")
+        if outcome.polish_steps:
+            message += (f" (projected onto the constraints in {outcome.polish_steps} "
+                        f"Gauss-Newton steps from the kept iterate)")
     elif outcome.stopped:
         message = "preempted: the solve was stopped before it converged"
     elif outcome.status == STALLED_STATUS:
@@ -256,7 +259,7 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
         build_time_s=build_time, solve_time_s=outcome.solve_time_s, max_violation=violation,
         worst_constraint=group, worst_knot=knot, n_variables=form.variables.size,
         n_constraints=form.constraints.size, objective=outcome.objective, message=message,
-        build_source=build_source, hessian=outcome.hessian)
+        build_source=build_source, hessian=outcome.hessian, polish_steps=outcome.polish_steps)
     contact = np.asarray(form.phases.in_contact(), bool)
     return Plan(task=task.name, t=t, com=com.T, quat_wxyz=quat.T, omega_body=omega,
                 foot=foot.T, force=force.T, contact=contact, solver=stats, velocity=velocity)

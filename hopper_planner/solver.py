@@ -17,6 +17,7 @@ import numpy as np
 
 from hopper_planner.formulation import Formulation
 from hopper_planner.options import SolverOptions
+from hopper_planner.polish import project
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # our status when the feasibility problem was stopped at its first feasible iterate
@@ -156,6 +157,7 @@ class SolveOutcome:
     feasible_stop: bool = False  # stopped at the first feasible iterate (zero objective)
     hessian: str = "exact"       # of the solve that gave x: "exact" or "limited-memory"
     fallback: str = ""           # why a limited-memory solve gave way to this exact one
+    polish_steps: int = 0        # Gauss-Newton steps onto the constraints after the solve (polish.py)
 
 
 def accepted(outcome: SolveOutcome, violation: float, tolerance: float) -> bool:
@@ -257,10 +259,9 @@ class CompiledProblem:
                                   if self.stop_when_feasible else None)
             cb.keep_within = 0.5 * self.options.constraint_tolerance
             cb.grace = self.options.feasible_grace_iterations
-            cb.bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
+            cb.bounds = cb_bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
             start = time.perf_counter()
             result = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            elapsed = time.perf_counter() - start
             stats = solver.stats()
             flags = (cb.feasible_stop, cb.out_of_time, cb.out_of_iterations, cb.stalled)
             kept = cb.kept if cb.use_kept else None
@@ -279,10 +280,29 @@ class CompiledProblem:
             status, user_stop = "Maximum_Iterations_Exceeded", False
         elif user_stop and stalled:
             status, user_stop = STALLED_STATUS, False
+        steps = 0
+        if user_stop and feasible_stop:
+            with self._lock:  # its Jacobian shares the NLP's face evaluation with a next solve
+                x, g, steps = self._polish(x, g, p, cb_bounds, deadline)
         return SolveOutcome(
             x=x, g=g, status=status,
             ipopt_success=status in SUCCESS_STATUSES,
             iterations=int(stats.get("iter_count", cb.iterations)),
-            solve_time_s=elapsed, objective=float(result["f"]),
+            solve_time_s=time.perf_counter() - start,  # the polish included
+            objective=float(result["f"]),
             stopped=user_stop and not feasible_stop, feasible_stop=user_stop and feasible_stop,
-            hessian="limited-memory" if quasi_newton else "exact")
+            hessian="limited-memory" if quasi_newton else "exact", polish_steps=steps)
+
+    def _polish(self, x: np.ndarray, g: np.ndarray, p: np.ndarray,
+                bounds: tuple[np.ndarray, ...], deadline: Optional[float]
+                ) -> tuple[np.ndarray, np.ndarray, int]:
+        """A feasible stop short of feasible_stop_tolerance (a kept iterate, up to half the
+        constraint tolerance) projected onto the constraints (polish.py): (x, g, steps taken)."""
+        o = self.options
+        violation = lambda x_, g_: bound_violation(x_, g_, *bounds)  # noqa: E731
+        if (o.polish_steps == 0 or violation(x, g) <= o.feasible_stop_tolerance
+                or (deadline is not None and time.perf_counter() >= deadline)):
+            return x, g, 0
+        result = project(self.form.functions.jacobian(), x, p, bounds, violation,
+                         o.feasible_stop_tolerance, o.polish_steps, o.polish_regularisation)
+        return result.x, result.g, result.steps

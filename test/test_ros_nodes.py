@@ -508,16 +508,15 @@ def test_a_plan_from_later_odometry_starts_from_the_last_plan_shifted_in_time(sy
         time.sleep(0.3)  # taken as the start before the goal that follows
 
     def plan_goal():
-        start = len(client.states())
+        start, plans = len(client.states()), client.count("plan")
         client.send_goal(0.0, 0.8, 0.0)
         assert wait_for(_finished(client, start), TIMEOUT)
         done = client.states()[-1]
         assert done["state"] == "succeeded", done
+        assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
         return done
 
-    client.send_goal(0.0, 0.8, 0.0)
-    assert wait_for(lambda: client.states() and client.states()[-1]["state"] == "succeeded",
-                    TIMEOUT)
+    plan_goal()
     knot = client.last("plan").points[0].transforms[0]
     xyz = (knot.translation.x, knot.translation.y, knot.translation.z)
     t0 = planner.get_clock().now() - RclDuration(seconds=0.6)

@@ -213,6 +213,10 @@ class NlpFunctions:
             self._hessian = self._make_hessian()
         return self._hessian
 
+    def jacobian(self) -> ca.Function:
+        """(x, p) -> (g, ∂g/∂x), the constraint Jacobian IPOPT uses."""
+        return self._first["jac_g"]
+
     @property
     def options(self) -> dict[str, ca.Function]:
         """The derivative functions nlpsol takes: jac_g, grad_f and hess_lag."""

@@ -1,0 +1,80 @@
+"""The last step onto the constraints of a feasibility problem's accepted iterate.
+
+A zero-cost problem is solved at its first feasible point (solver.py's iteration callback);
+when IPOPT leaves the feasible region before it closes in to ``feasible_stop_tolerance``, the
+best iterate within half the constraint tolerance is kept — a plan whose residuals may be
+1e-6 to 2.5e-5 (the dynamics, the rest goal's zero spin). Any point on the constraints solves
+such a problem, so that iterate is moved onto them by Gauss-Newton projection: the
+minimum-norm step dx with J_A dx = -r_A, where A are the equality rows and the inequality
+rows outside their bounds (r: the distance to the bound) and J_A their Jacobian in the
+variables not at a bound. From within 1e-5 each step squares the residual; a step that does
+not lower the largest violation is not taken.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+
+@dataclass(frozen=True)
+class Projection:
+    """The result: x (n,), g (m,) at x, its largest violation and the steps taken."""
+
+    x: np.ndarray
+    g: np.ndarray
+    violation: float
+    steps: int
+
+
+def _to_scipy(pattern: ca.Sparsity) -> Callable[[ca.DM], sp.csc_matrix]:
+    """A converter of CasADi matrices of `pattern` to scipy CSC, its index arrays read once."""
+    colind, row = (np.asarray(v, np.int64) for v in pattern.get_ccs())
+    shape = pattern.shape
+    return lambda m: sp.csc_matrix((np.asarray(m.nonzeros(), float), row, colind), shape=shape)
+
+
+def _residual(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows to hold, their residual): equality rows, and inequality rows beyond a bound,
+    each measured from the bound it must meet."""
+    equality = lbg == ubg
+    below, above = g < lbg, g > ubg
+    rows = np.flatnonzero(equality | below | above)
+    target = np.where(g[rows] > ubg[rows], ubg[rows], lbg[rows])
+    return rows, g[rows] - target
+
+
+def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.ndarray, ...],
+            violation: Callable[[np.ndarray, np.ndarray], float], target: float,
+            max_steps: int, regularisation: float) -> Projection:
+    """Project x (n,) onto the constraints of (x, p) -> (g, ∂g/∂x) = `jac_g` within
+    ``bounds`` = (lbx, ubx, lbg, ubg), `violation`(x, g) the largest violation of a point: at
+    most `max_steps` Gauss-Newton steps (module docstring), each solved through
+    (J Jᵀ + `regularisation` I), until the violation is at most `target`; the best point
+    seen."""
+    lbx, ubx, lbg, ubg = bounds
+    g, jac = jac_g(x, p)
+    to_scipy = _to_scipy(jac.sparsity())
+    g = np.asarray(g, float).ravel()
+    best = Projection(x, g, violation(x, g), 0)
+    for step in range(1, max_steps + 1):
+        if best.violation <= target:
+            break
+        rows, r = _residual(best.g, lbg, ubg)
+        free = np.flatnonzero((best.x > lbx) & (best.x < ubx))  # a variable at a bound stays
+        J = to_scipy(jac)[rows][:, free]
+        normal = (J @ J.T + regularisation * sp.identity(rows.size)).tocsc()
+        dx = np.zeros_like(best.x)
+        dx[free] = -(J.T @ spla.splu(normal).solve(r))
+        x_new = np.clip(best.x + dx, lbx, ubx)
+        g_new, jac_new = jac_g(x_new, p)
+        g_new = np.asarray(g_new, float).ravel()
+        worst = violation(x_new, g_new)
+        if not np.isfinite(worst) or worst >= best.violation:
+            break
+        best, jac = Projection(x_new, g_new, worst, step), jac_new
+    return best

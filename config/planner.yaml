@@ -79,12 +79,13 @@ planner_node:
                                         # from the default start) spends 9-11 s on a failing 4-step
                                         # candidate, then builds 5 steps in 8.4 s: 19.5-22 s in all
       print_level: 0
-      hessian: exact                    # or auto: zero-cost goals solved with L-BFGS first. Measured
-                                        # with auto: first goal 2.0 s against 3.75 s, replans 0.31
-                                        # against 0.42 s (bench/latency.py --hessian); but a plan
-                                        # may end within the constraint tolerance rather than at
-                                        # 1e-9 (rest spin 1.9e-6 rad/s in test_ros_nodes), so exact
-                                        # stays (docs/formulation.md "L-BFGS first")
+      hessian: auto                     # zero-cost goals solved with L-BFGS first (the exact
+                                        # Hessian if that fails; a cost gets the exact one): first
+                                        # goal 1.99 s against 3.67 s with exact, second goal 0.32
+                                        # against 0.47 s (bench/latency.py --hessian exact). A plan
+                                        # kept short of 1e-9 is projected onto the constraints
+                                        # (solver.polish_steps), so rest goals stay exact
+                                        # (docs/formulation.md "L-BFGS first")
     cost:
       force: 0.0
       limb_velocity: 0.0

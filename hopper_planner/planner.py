@@ -69,7 +69,10 @@ class Planner:
 
         start = time.perf_counter()
         problem, made = self._cache.get_or_make(key, make)
-        return problem, time.perf_counter() - start if made else 0.0, source[0]
+        elapsed = time.perf_counter() - start if made else 0.0
+        if made:
+            problem.build_seconds = elapsed
+        return problem, elapsed, source[0]
 
     def _formulation(self, task: Task, key: str) -> tuple[Formulation, str]:
         """Restored from the disk cache when a valid entry is there, else built (and kept)."""
@@ -254,6 +257,8 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
     if outcome.fallback:
         message += (f" (exact Hessian, after the limited-memory solve ended: "
                     f"{outcome.fallback})")
+    if outcome.no_fallback:
+        message += f" (limited-memory Hessian; {outcome.no_fallback})"
     stats = SolverStats(
         success=success, status=outcome.status, iterations=outcome.iterations,
         build_time_s=build_time, solve_time_s=outcome.solve_time_s, max_violation=violation,

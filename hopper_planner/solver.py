@@ -158,6 +158,7 @@ class SolveOutcome:
     hessian: str = "exact"       # of the solve that gave x: "exact" or "limited-memory"
     fallback: str = ""           # why a limited-memory solve gave way to this exact one
     polish_steps: int = 0        # Gauss-Newton steps onto the constraints after the solve (polish.py)
+    no_fallback: str = ""        # why a failed limited-memory solve got no exact one
 
 
 def accepted(outcome: SolveOutcome, violation: float, tolerance: float) -> bool:
@@ -201,6 +202,9 @@ class CompiledProblem:
         form.output_function()  # built now, with the solver, not after every solve
         self._solvers: dict[bool, ca.Function] = {}
         self._solver(self.quasi_newton)  # the one a solve starts with is made with the problem
+        # s the problem took to make (Planner.compile sets it): what making the exact
+        # Hessian later is taken to cost, when the L-BFGS solve fails near a deadline
+        self.build_seconds = 0.0
         self._lock = threading.Lock()
 
     def _solver(self, quasi_newton: bool) -> ca.Function:
@@ -233,6 +237,13 @@ class CompiledProblem:
             min(cap, limit.iterations) if limit else cap, window, factor))
         late = deadline is not None and time.perf_counter() >= deadline
         if self._converged(first, lbx, ubx) or first.stopped or late:
+            return first
+        if (False not in self._solvers and deadline is not None
+                and deadline - time.perf_counter() < self.build_seconds):
+            # its Hessian is made on first use, no iteration callback watching the clock
+            first.no_fallback = (f"no exact-Hessian solve: making its Hessian, about "
+                                 f"{self.build_seconds:.2f} s as the problem's build, would "
+                                 f"end past the deadline")
             return first
         second = self._solve(False, x0, p, lbx, ubx, stop, deadline, limit)
         second.iterations += first.iterations

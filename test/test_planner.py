@@ -143,6 +143,39 @@ def test_hessian_auto_solves_zero_cost_by_lbfgs_and_falls_back_to_the_exact_one(
     assert "limited-memory" not in costed.solver.message  # exact from the start, no fallback
 
 
+def test_no_exact_fallback_whose_hessian_would_be_made_past_the_deadline(solved):
+    """With solver.hessian auto the exact Hessian is made on first use, with no clock
+    watching: when the L-BFGS solve fails with less time left than the problem took to build,
+    the failed plan comes back (saying why) and the Hessian is not made — a failing request
+    ends within its budget (towr_stairs had come back 10.85 s after a 10 s budget)."""
+    import dataclasses
+    import time
+
+    from hopper_planner.initial_guess import build_initial_guess
+    from hopper_planner.planner import Planner
+    from hopper_planner.schedule_search import concrete_task
+
+    task, plan = solved["obstacle"]
+    task = concrete_task(task, plan)
+    cut = task.replace(solver=dataclasses.replace(task.solver, hessian="auto",
+                                                  quasi_newton_max_iterations=2))
+    planner = Planner(cache_size=1, disk_cache=None)
+    problem = planner.compile(cut)[0]
+    problem.build_seconds = 1e6                       # "the Hessian would take forever"
+    form = problem.form
+    lbx, ubx = form.bounds(cut)
+    outcome = problem.solve(build_initial_guess(form, cut), form.parameter_values(cut), lbx, ubx,
+                            deadline=time.perf_counter() + 60.0)
+    assert outcome.hessian == "limited-memory" and outcome.iterations <= 2
+    assert "past the deadline" in outcome.no_fallback
+    pieces = form.functions.pieces
+    assert not pieces.is_made("hess_lag" if "hess_lag" in pieces else "hess")
+    problem.build_seconds = 0.0                       # time enough: the fallback runs
+    outcome = problem.solve(build_initial_guess(form, cut), form.parameter_values(cut), lbx, ubx,
+                            deadline=time.perf_counter() + 60.0)
+    assert outcome.hessian == "exact" and outcome.fallback and not outcome.no_fallback
+
+
 def _stance_feet(task, plan) -> np.ndarray:
     """The foothold (y) of each contact phase, from the plan's knots: (n_contacts,)."""
     return np.array([plan.foot[p.start, 1] for p in task.phases.contact_phases])

@@ -168,16 +168,14 @@ def send_goal(client: Client, y: float) -> None:
 def odometry_along(client: Client, plan: MultiDOFJointTrajectory) -> tuple[Odometry, tuple]:
     """The plan's state at the knot nearest ALONG s into it, as body-frame Odometry stamped
     with that knot's time (the plan's stamp is its start state's time)."""
-    times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec
-                      for p in plan.points])
+    times = np.array([conv.seconds(p.time_from_start) for p in plan.points])
     point = plan.points[int(np.argmin(np.abs(times - ALONG)))]
     pose, twist = point.transforms[0], point.velocities[0]
     q = np.array([pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z])
     v = Q.rotate_inverse(q, np.array([twist.linear.x, twist.linear.y, twist.linear.z]))
     w = Q.rotate_inverse(q, np.array([twist.angular.x, twist.angular.y, twist.angular.z]))
     odom = Odometry(header=client.header(), child_frame_id="base_link")
-    odom.header.stamp = conv.stamp_plus(plan.header.stamp, float(
-        point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec))
+    odom.header.stamp = conv.stamp_plus(plan.header.stamp, conv.seconds(point.time_from_start))
     odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
         pose.translation.x, pose.translation.y, pose.translation.z)
     odom.pose.pose.orientation = pose.rotation

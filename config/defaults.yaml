@@ -85,6 +85,12 @@ solver:
                                          # (up to constraint_tolerance / 2) is projected onto its
                                          # constraints by at most this many Gauss-Newton steps (0: off)
   polish_regularisation: 1.0e-12         # added to J J^T in those steps (dependent rows stay solvable)
+  warm_projection_steps: 6               # a feasibility problem's warm start (a previous plan) is first
+                                         # projected onto the constraints by at most this many
+                                         # Gauss-Newton steps; if that reaches feasible_stop_tolerance
+                                         # it is the plan, with no IPOPT iteration (0: off)
+  projection_halvings: 2                 # a Gauss-Newton step (warm projection, polish) that does not
+                                         # lower the violation is halved up to this many times
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces

@@ -37,6 +37,8 @@ class SolverOptions:
     quasi_newton_max_iterations: int = field(metadata=spec(ge=1))
     polish_steps: int = field(metadata=spec(ge=0))
     polish_regularisation: float = field(metadata=spec(gt=0.0))
+    warm_projection_steps: int = field(metadata=spec(ge=0))
+    projection_halvings: int = field(metadata=spec(ge=0))
 
     def check(self, key: str) -> None:
         if self.feasible_stop_tolerance > self.constraint_tolerance:

@@ -43,9 +43,11 @@ class SolverStats:
     message: str = ""
     build_source: str = ""  # "built", "disk" (restored from the disk cache) or "memory"
     warm_start: bool = False  # started from a previous plan's solution (Planner.plan warm_start)
-    hessian: str = "exact"  # of the solve that gave the plan: "exact" or "limited-memory" (L-BFGS)
+    hessian: str = "exact"  # of the solve that gave the plan: "exact", "limited-memory" (L-BFGS)
+    # or "none" (status Warm_Start_Projected: the warm start projected, no IPOPT iteration)
     warm_shift_s: float = 0.0  # the warm start's solution shifted by this much in time (warm_along)
-    polish_steps: int = 0  # Gauss-Newton steps that projected a kept iterate onto the constraints
+    polish_steps: int = 0  # Gauss-Newton steps onto the constraints: of a kept iterate, or of
+    # the warm start (status Warm_Start_Projected)
 
     def summary(self) -> str:
         where = f" ({self.worst_constraint} at knot {self.worst_knot})" if self.worst_constraint else ""

@@ -16,8 +16,8 @@ from hopper_planner.lru import LruCache
 from hopper_planner.plan import Plan, SolverStats
 from hopper_planner.problem_cache import DiskCache
 from hopper_planner.schema import to_dict
-from hopper_planner.solver import (STALLED_STATUS, CompiledProblem, StopFlag, TryLimit,
-                                   accepted)
+from hopper_planner.solver import (PROJECTED_STATUS, STALLED_STATUS, CompiledProblem, StopFlag,
+                                   TryLimit, accepted)
 from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import candidate_knots, recorded_schedule, search
 from hopper_planner.task import Task, with_schedule
@@ -159,7 +159,7 @@ class Planner:
         x_warm, shift = _warm_vector(form, task, key, warm, along)
         if x_warm is not None and x_warm.shape == lbx.shape:
             x0 = np.clip(x_warm, lbx, ubx)  # the new goal's bounds (c) hold from the start
-            outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit)
+            outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit, warm=True)
             plan = extract_plan(form, task, outcome, build_time, source)
             plan.solver.warm_start, plan.solver.warm_shift_s = True, shift
             if plan.solver.success or (stop is not None and stop.is_set()) or (
@@ -239,7 +239,10 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
     if success:
         message = "plan satisfies every constraint within tolerance" + (
             " (first feasible iterate of the zero-cost problem)" if outcome.feasible_stop else "")
-        if outcome.polish_steps:
+        if outcome.status == PROJECTED_STATUS:
+            message += (f" (the warm start projected onto the constraints in "
+                        f"{outcome.polish_steps} Gauss-Newton steps, no IPOPT iteration)")
+        elif outcome.polish_steps:
             message += (f" (projected onto the constraints in {outcome.polish_steps} "
                         f"Gauss-Newton steps from the kept iterate)")
     elif outcome.stopped:
@@ -257,6 +260,8 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
     if outcome.fallback:
         message += (f" (exact Hessian, after the limited-memory solve ended: "
                     f"{outcome.fallback})")
+    if outcome.projection:
+        message += f" (IPOPT from the warm start: {outcome.projection})"
     if outcome.no_fallback:
         message += f" (limited-memory Hessian; {outcome.no_fallback})"
     stats = SolverStats(

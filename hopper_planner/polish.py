@@ -1,19 +1,24 @@
-"""The last step onto the constraints of a feasibility problem's accepted iterate.
+"""Gauss-Newton projection onto the constraints of a feasibility problem.
 
-A zero-cost problem is solved at its first feasible point (solver.py's iteration callback);
-when IPOPT leaves the feasible region before it closes in to ``feasible_stop_tolerance``, the
-best iterate within half the constraint tolerance is kept — a plan whose residuals may be
-1e-6 to 2.5e-5 (the dynamics, the rest goal's zero spin). Any point on the constraints solves
-such a problem, so that iterate is moved onto them by Gauss-Newton projection: the
-minimum-norm step dx with J_A dx = -r_A, where A are the equality rows and the inequality
-rows outside their bounds (r: the distance to the bound) and J_A their Jacobian in the
-variables not at a bound. From within 1e-5 each step squares the residual; a step that does
-not lower the largest violation is not taken.
+Any point on the constraints solves a zero-cost problem, so a point near them is moved onto
+them by the minimum-norm step dx with J_A dx = -r_A, where A are the equality rows and the
+inequality rows outside their bounds (r: the distance to the bound) and J_A their Jacobian in
+the variables not at a bound. Near the constraints each step squares the residual. A step is
+halved (up to ``halvings`` times) until it lowers the largest violation; if none does, the
+projection ends at the best point seen. Two uses (solver.py):
+
+- the *polish*: IPOPT is stopped at its first feasible iterate (the iteration callback), and
+  when it leaves the feasible region before it closes in to ``feasible_stop_tolerance``, the
+  best iterate within half the constraint tolerance is kept — residuals of 1e-6 to 2.5e-5 (the
+  dynamics, the rest goal's zero spin), taken to ~1e-14 here;
+- the *warm projection*: a warm start (the previous plan, shifted in time, clipped into the new
+  bounds) is projected before IPOPT is called; when that reaches ``feasible_stop_tolerance`` it
+  is the plan, with no IPOPT iteration at all.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Optional
 
 import casadi as ca
 import numpy as np
@@ -50,12 +55,12 @@ def _residual(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarr
 
 def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.ndarray, ...],
             violation: Callable[[np.ndarray, np.ndarray], float], target: float,
-            max_steps: int, regularisation: float) -> Projection:
+            max_steps: int, regularisation: float, halvings: int = 0) -> Projection:
     """Project x (n,) onto the constraints of (x, p) -> (g, ∂g/∂x) = `jac_g` within
     ``bounds`` = (lbx, ubx, lbg, ubg), `violation`(x, g) the largest violation of a point: at
     most `max_steps` Gauss-Newton steps (module docstring), each solved through
-    (J Jᵀ + `regularisation` I), until the violation is at most `target`; the best point
-    seen."""
+    (J Jᵀ + `regularisation` I) and halved up to `halvings` times until it lowers the
+    violation, until the violation is at most `target`; the best point seen."""
     lbx, ubx, lbg, ubg = bounds
     g, jac = jac_g(x, p)
     to_scipy = _to_scipy(jac.sparsity())
@@ -70,11 +75,23 @@ def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.n
         normal = (J @ J.T + regularisation * sp.identity(rows.size)).tocsc()
         dx = np.zeros_like(best.x)
         dx[free] = -(J.T @ spla.splu(normal).solve(r))
-        x_new = np.clip(best.x + dx, lbx, ubx)
+        better = _lower(jac_g, best, dx, p, (lbx, ubx), violation, halvings, step)
+        if better is None:
+            break
+        best, jac = better
+    return best
+
+
+def _lower(jac_g: ca.Function, at: Projection, dx: np.ndarray, p: np.ndarray,
+           box: tuple[np.ndarray, np.ndarray], violation: Callable[[np.ndarray, np.ndarray], float],
+           halvings: int, step: int) -> Optional[tuple[Projection, ca.DM]]:
+    """The first of at.x + dx, at.x + dx/2, ... (`halvings` halvings), clipped into the
+    variable bounds `box`, whose violation is below at's, with its Jacobian; None if none."""
+    for halving in range(halvings + 1):
+        x_new = np.clip(at.x + dx * 0.5 ** halving, *box)
         g_new, jac_new = jac_g(x_new, p)
         g_new = np.asarray(g_new, float).ravel()
         worst = violation(x_new, g_new)
-        if not np.isfinite(worst) or worst >= best.violation:
-            break
-        best, jac = Projection(x_new, g_new, worst, step), jac_new
-    return best
+        if np.isfinite(worst) and worst < at.violation:
+            return Projection(x_new, g_new, worst, step), jac_new
+    return None

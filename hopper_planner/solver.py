@@ -24,6 +24,8 @@ SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 FEASIBLE_STOP_STATUS = "Feasible_Point_Found"
 # ours when a try of an automatic schedule stopped making progress (TryLimit)
 STALLED_STATUS = "Stalled"
+# ours when a warm start was projected onto the constraints, with no IPOPT iteration
+PROJECTED_STATUS = "Warm_Start_Projected"
 
 
 class StopFlag(Protocol):
@@ -155,10 +157,13 @@ class SolveOutcome:
     objective: float
     stopped: bool             # preempted by the stop flag
     feasible_stop: bool = False  # stopped at the first feasible iterate (zero objective)
-    hessian: str = "exact"       # of the solve that gave x: "exact" or "limited-memory"
+    hessian: str = "exact"       # of the solve that gave x: "exact", "limited-memory" or
+                                 # "none" (a projected warm start: Gauss-Newton, no Hessian)
     fallback: str = ""           # why a limited-memory solve gave way to this exact one
-    polish_steps: int = 0        # Gauss-Newton steps onto the constraints after the solve (polish.py)
+    polish_steps: int = 0        # Gauss-Newton steps onto the constraints (polish.py): of the
+                                 # kept iterate after the solve, or of a projected warm start
     no_fallback: str = ""        # why a failed limited-memory solve got no exact one
+    projection: str = ""         # why a warm start's projection gave way to IPOPT
 
 
 def accepted(outcome: SolveOutcome, violation: float, tolerance: float) -> bool:
@@ -224,11 +229,59 @@ class CompiledProblem:
 
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
               stop: Optional[StopFlag] = None, deadline: Optional[float] = None,
-              limit: Optional[TryLimit] = None) -> "SolveOutcome":
+              limit: Optional[TryLimit] = None, warm: bool = False) -> "SolveOutcome":
         """Solve from x0; `deadline` (a time.perf_counter() value) and `limit` end the solve
         early (below IPOPT's own max_wall_time and max_iter). With a quasi-Newton first solve
         that fails, the exact Hessian's solve follows: its outcome, with both solves'
-        iterations and time, and ``fallback`` saying why the first gave way."""
+        iterations and time, and ``fallback`` saying why the first gave way. A `warm` x0 (a
+        previous plan's solution) of a feasibility problem is first projected onto the
+        constraints (:meth:`_project_start`): the plan when that reaches the feasible stop,
+        else IPOPT starts from x0 as given, the projection's time counted in its own."""
+        if not warm:
+            return self._solve_ipopt(x0, p, lbx, ubx, stop, deadline, limit)
+        projected, spent, why = self._project_start(x0, p, lbx, ubx, stop, deadline)
+        if projected is not None:
+            return projected
+        outcome = self._solve_ipopt(x0, p, lbx, ubx, stop, deadline, limit)
+        outcome.solve_time_s += spent
+        outcome.projection = why
+        return outcome
+
+    def _project_start(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+                       stop: Optional[StopFlag], deadline: Optional[float]
+                       ) -> tuple[Optional["SolveOutcome"], float, str]:
+        """A warm start x0 (n,) projected onto the constraints (polish.py): (the plan, 0, "")
+        when the projection reaches ``feasible_stop_tolerance`` — any such point solves a
+        feasibility problem — else (None, the seconds it took, why it gave way). Not tried
+        for a problem with a cost, with ``warm_projection_steps`` 0, or once stopped or late."""
+        o = self.options
+        if (not self.stop_when_feasible or o.warm_projection_steps == 0
+                or (stop is not None and stop.is_set())
+                or (deadline is not None and time.perf_counter() >= deadline)):
+            return None, 0.0, ""
+        lbg, ubg = self.form.constraints.bounds()
+        bounds = (np.asarray(lbx, float), np.asarray(ubx, float), lbg, ubg)
+        violation = lambda x_, g_: bound_violation(x_, g_, *bounds)  # noqa: E731
+        start = time.perf_counter()
+        with self._lock:  # the Jacobian shares the NLP's face evaluation with other solves
+            result = project(self.form.functions.jacobian(), np.asarray(x0, float), p, bounds,
+                             violation, o.feasible_stop_tolerance, o.warm_projection_steps,
+                             o.polish_regularisation, o.projection_halvings)
+        spent = time.perf_counter() - start
+        if not (result.violation <= o.feasible_stop_tolerance  # NaN is no projection
+                and np.all(np.isfinite(result.x))):
+            return None, spent, (f"its projection onto the constraints ended at violation "
+                                 f"{result.violation:.2g} after {result.steps} of "
+                                 f"{o.warm_projection_steps} Gauss-Newton steps")
+        return SolveOutcome(
+            x=result.x, g=result.g, status=PROJECTED_STATUS, ipopt_success=False, iterations=0,
+            solve_time_s=spent, objective=0.0, stopped=False, feasible_stop=True,
+            hessian="none", polish_steps=result.steps), 0.0, ""
+
+    def _solve_ipopt(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+                     stop: Optional[StopFlag], deadline: Optional[float],
+                     limit: Optional[TryLimit]) -> "SolveOutcome":
+        """IPOPT from x0, L-BFGS first when that is the problem's choice (:meth:`solve`)."""
         if not self.quasi_newton:
             return self._solve(False, x0, p, lbx, ubx, stop, deadline, limit)
         window, factor = (limit.stall_window, limit.stall_factor) if limit else self.stall
@@ -315,5 +368,6 @@ class CompiledProblem:
                 or (deadline is not None and time.perf_counter() >= deadline)):
             return x, g, 0
         result = project(self.form.functions.jacobian(), x, p, bounds, violation,
-                         o.feasible_stop_tolerance, o.polish_steps, o.polish_regularisation)
+                         o.feasible_stop_tolerance, o.polish_steps, o.polish_regularisation,
+                         o.projection_halvings)
         return result.x, result.g, result.steps

@@ -63,6 +63,22 @@ def test_no_step_is_taken_that_does_not_lower_the_violation():
     assert out.steps == 0 and np.array_equal(out.x, x0)
 
 
+def test_a_step_that_overshoots_is_halved_until_it_lowers_the_violation():
+    """atan(x) = 0 from x = 2: the full step lands at -3.54, further off (|atan| 1.30 > 1.11);
+    with no halving the projection stops there (0 steps), with halvings the first step is
+    halved to -0.77 and the next ones converge to round-off."""
+    x = ca.SX.sym("x", 1)
+    jac_g = ca.Function("jac_g", [x, ca.SX.sym("p", 0)], [ca.atan(x), ca.jacobian(ca.atan(x), x)])
+    bounds = (np.array([-10.0]), np.array([10.0]), np.zeros(1), np.zeros(1))
+    x0, p = np.array([2.0]), np.zeros(0)
+    stuck = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, 8, 1e-14, halvings=0)
+    assert stuck.steps == 0 and np.array_equal(stuck.x, x0)
+    once = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, 1, 1e-14, halvings=2)
+    assert once.steps == 1 and np.isclose(once.x[0], 2.0 - 0.5 * np.arctan(2.0) * 5.0)
+    out = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, 8, 1e-14, halvings=2)
+    assert out.violation <= 1e-13 and abs(out.x[0]) < 1e-13, out
+
+
 def test_a_kept_iterate_is_projected_onto_the_constraints(planner, solved):
     """The obstacle task with no grace (the first iterate within half the constraint tolerance
     is the plan): without the polish it ends between feasible_stop_tolerance and the

@@ -8,8 +8,11 @@ from the automatic initial guess on the compiled problem, repeated; validate = t
 re-integration and every check of the first plan (hopper_planner.validation.validate, what
 the simulator node does per verdict), repeated; replan = a solve from the first plan's state
 REPLAN_ALONG s into it (hopper_planner.dense.start_along), warm-started from that plan shifted
-in time (Planner.plan's warm_start and warm_along, what planner_node does), repeated, against
-the same replan warm-started unshifted and from the guess.
+in time (Planner.plan's warm_start and warm_along, what planner_node does; a zero-cost task's
+warm start is first projected onto the constraints, and when that reaches the feasible stop
+IPOPT is not run: "projected" counts those, "GN" their Gauss-Newton steps, "replan verdict"
+re-integrates the last replan), repeated, against the same replan warm-started unshifted and
+from the guess.
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ import casadi
 from hopper_planner import dense, resources
 from hopper_planner.planner import Planner
 from hopper_planner.schedule_search import concrete_task
+from hopper_planner.solver import PROJECTED_STATUS
 from hopper_planner.task import load_task
 from hopper_planner.validation import validate
 
@@ -61,6 +65,7 @@ def bench_task(name: str, repeats: int, hessian: Optional[str] = None) -> dict:
     if not all(r.solver.success and r.solver.warm_start for r in replans + unshifted):
         raise SystemExit(f"{name}: a warm replan failed: {replans[-1].solver.message}")
     cold_replan = planner.plan(moved)
+    replan_verdict = validate(moved, replans[-1], task.validation)
     return {
         "task": name, "variables": first.solver.n_variables,
         "constraints": first.solver.n_constraints, "iterations": statistics.median(iterations),
@@ -77,6 +82,10 @@ def bench_task(name: str, repeats: int, hessian: Optional[str] = None) -> dict:
             r.solver.solve_time_s for r in unshifted),
         "unshifted_replan_iterations": statistics.median(r.solver.iterations for r in unshifted),
         "cold_replan_iterations": cold_replan.solver.iterations,
+        "replans_projected": sum(r.solver.status == PROJECTED_STATUS for r in replans),
+        "replan_projection_steps": statistics.median(r.solver.polish_steps for r in replans),
+        "replan_feasible": replan_verdict.feasible,
+        "replan_max_orientation_error": replan_verdict.metrics.max_orientation_error,
         "hessian": first.solver.hessian,
     }
 
@@ -93,7 +102,8 @@ def main() -> None:
     header = (f"{'task':12s} {'vars':>6s} {'cons':>6s} {'iter':>5s} {'build s':>8s} "
               f"{'median solve s':>15s} {'min':>7s} {'max':>7s} {'max viol':>9s} "
               f"{'validate s':>10s} {'replan s':>9s} {'unshifted':>9s} "
-              f"{'it warm/unshifted/cold':>22s} verdict")
+              f"{'it warm/unshifted/cold':>22s} {'projected':>9s} {'GN':>3s} verdict"
+              f" {'replan verdict':>14s}")
     print(header)
     print("-" * len(header))
     for r in rows:
@@ -104,7 +114,9 @@ def main() -> None:
               f"{r['median_unshifted_replan_solve_time_s']:9.3f} "
               f"{r['replan_iterations']:10.0f}/{r['unshifted_replan_iterations']:.0f}"
               f"/{r['cold_replan_iterations']:<5d} "
-              f"{'FEASIBLE' if r['feasible'] else 'INFEASIBLE'}")
+              f"{r['replans_projected']:>5d}/{r['repeats']:<3d} {r['replan_projection_steps']:3.0f} "
+              f"{'FEASIBLE' if r['feasible'] else 'INFEASIBLE'} "
+              f"{'FEASIBLE' if r['replan_feasible'] else 'INFEASIBLE':>14s}")
     meta = {"python": platform.python_version(), "casadi": casadi.__version__,
             "machine": platform.machine(), "processor_count": __import__("os").cpu_count()}
     args.out.write_text(json.dumps({"meta": meta, "results": rows}, indent=1))

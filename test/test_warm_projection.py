@@ -85,3 +85,4 @@ def test_a_problem_with_a_cost_is_never_projected(planner):
     replan = planner.plan(moved, warm_start=plan, warm_along=ALONG)
     assert replan.solver.success and replan.solver.warm_start, replan.solver.message
     assert replan.solver.status != PROJECTED_STATUS and replan.solver.iterations >= 1
+    assert "projection" not in replan.solver.message  # not tried at all

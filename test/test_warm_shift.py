@@ -3,12 +3,15 @@ from the state s seconds along a plan starts from the plan's solution with its f
 respaced over [s, T1]."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from hopper_planner import dense
 from hopper_planner.schedule_search import concrete_task
 from hopper_planner.solver import bound_violation
+from hopper_planner.task import load_task
 from hopper_planner.warm_shift import shifted_solution
 
 ALONG = 0.1  # s: the replan of issue 10
@@ -61,8 +64,8 @@ def test_the_shifted_solution_is_nearer_feasible_and_converges_in_fewer_iteratio
     """From the new start the shifted vector violates the replan's constraints far less than
     the unshifted solution (largest row, measured: gap 0.95 → 0.073, obstacle 0.78 → 0.090;
     the unshifted one's is the start's momentum, the shifted one's the rotational dynamics
-    inside the respaced stance), and the replan from it converges in fewer iterations (gap:
-    3 against 8 measured)."""
+    inside the respaced stance), and IPOPT's replan from it (the warm projection off, as when
+    a projection gives way) converges in fewer iterations (gap: 3 against 8 measured)."""
     moved, plan, form = gap_replan
     lbx, ubx = form.bounds(moved)
     x = plan.solution[1]
@@ -70,12 +73,17 @@ def test_the_shifted_solution_is_nearer_feasible_and_converges_in_fewer_iteratio
     before = _violation(form, moved, np.clip(x, lbx, ubx))
     after = _violation(form, moved, np.clip(shifted, lbx, ubx))
     assert after < 0.2 * before, (after, before)
-    warm = planner.plan(moved, warm_start=plan)
-    shift = planner.plan(moved, warm_start=plan, warm_along=ALONG)
+    solver = dataclasses.replace(moved.solver, warm_projection_steps=0)
+    base = planner.plan(moved.replace(solver=solver, initial=load_task("gap").initial))
+    off = dense.start_along(moved.replace(solver=solver, initial=load_task("gap").initial),
+                            base, ALONG)
+    warm = planner.plan(off, warm_start=base)
+    shift = planner.plan(off, warm_start=base, warm_along=ALONG)
     assert warm.solver.success and shift.solver.success, shift.solver.message
     assert shift.solver.warm_shift_s == ALONG and warm.solver.warm_shift_s == 0.0
+    assert "projection" not in shift.solver.message and shift.solver.iterations >= 1
     assert shift.solver.iterations < warm.solver.iterations
-    assert np.allclose(shift.com[0], moved.initial.com, atol=1e-12)
+    assert np.allclose(shift.com[0], off.initial.com, atol=1e-12)
 
 
 def test_a_start_past_what_the_first_stance_can_give_up_is_not_shifted(gap_replan, planner):

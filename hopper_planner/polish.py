@@ -4,8 +4,9 @@ Any point on the constraints solves a zero-cost problem, so a point near them is
 them by the minimum-norm step dx with J_A dx = -r_A, where A are the equality rows and the
 inequality rows outside their bounds (r: the distance to the bound) and J_A their Jacobian in
 the variables not at a bound. Near the constraints each step squares the residual. A step is
-halved (up to ``halvings`` times) until it lowers the largest violation; if none does, the
-projection ends at the best point seen. Two uses (solver.py):
+halved (up to ``halvings`` times) until it lowers the largest violation; if none does, or
+after ``halved_in_a_row`` halved steps in a row, the projection ends at the best point seen.
+Two uses (solver.py):
 
 - the *polish*: IPOPT is stopped at its first feasible iterate (the iteration callback), and
   when it leaves the feasible region before it closes in to ``feasible_stop_tolerance``, the
@@ -53,45 +54,62 @@ def _residual(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarr
     return rows, g[rows] - target
 
 
+@dataclass(frozen=True)
+class Steps:
+    """How far a projection goes: at most `max_steps` Gauss-Newton steps, each solved through
+    (J Jᵀ + `regularisation` I) and halved up to `halvings` times until it lowers the
+    violation; it ends after `halved_in_a_row` halved steps in a row (0: never) — outside the
+    region where full steps square the residual, IPOPT does better."""
+
+    max_steps: int
+    regularisation: float
+    halvings: int = 0
+    halved_in_a_row: int = 0
+
+
 def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.ndarray, ...],
             violation: Callable[[np.ndarray, np.ndarray], float], target: float,
-            max_steps: int, regularisation: float, halvings: int = 0) -> Projection:
+            steps: Steps) -> Projection:
     """Project x (n,) onto the constraints of (x, p) -> (g, ∂g/∂x) = `jac_g` within
-    ``bounds`` = (lbx, ubx, lbg, ubg), `violation`(x, g) the largest violation of a point: at
-    most `max_steps` Gauss-Newton steps (module docstring), each solved through
-    (J Jᵀ + `regularisation` I) and halved up to `halvings` times until it lowers the
-    violation, until the violation is at most `target`; the best point seen."""
+    ``bounds`` = (lbx, ubx, lbg, ubg), `violation`(x, g) the largest violation of a point, by
+    Gauss-Newton `steps` (module docstring) until the violation is at most `target`; the best
+    point seen."""
     lbx, ubx, lbg, ubg = bounds
     g, jac = jac_g(x, p)
     to_scipy = _to_scipy(jac.sparsity())
     g = np.asarray(g, float).ravel()
     best = Projection(x, g, violation(x, g), 0)
-    for step in range(1, max_steps + 1):
+    halved = 0
+    for step in range(1, steps.max_steps + 1):
         if best.violation <= target:
             break
         rows, r = _residual(best.g, lbg, ubg)
         free = np.flatnonzero((best.x > lbx) & (best.x < ubx))  # a variable at a bound stays
         J = to_scipy(jac)[rows][:, free]
-        normal = (J @ J.T + regularisation * sp.identity(rows.size)).tocsc()
+        normal = (J @ J.T + steps.regularisation * sp.identity(rows.size)).tocsc()
         dx = np.zeros_like(best.x)
         dx[free] = -(J.T @ spla.splu(normal).solve(r))
-        better = _lower(jac_g, best, dx, p, (lbx, ubx), violation, halvings, step)
+        better = _lower(jac_g, best, dx, p, (lbx, ubx), violation, steps.halvings, step)
         if better is None:
             break
-        best, jac = better
+        best, jac, halving = better
+        halved = halved + 1 if halving else 0
+        if steps.halved_in_a_row and halved >= steps.halved_in_a_row:
+            break
     return best
 
 
 def _lower(jac_g: ca.Function, at: Projection, dx: np.ndarray, p: np.ndarray,
            box: tuple[np.ndarray, np.ndarray], violation: Callable[[np.ndarray, np.ndarray], float],
-           halvings: int, step: int) -> Optional[tuple[Projection, ca.DM]]:
+           halvings: int, step: int) -> Optional[tuple[Projection, ca.DM, int]]:
     """The first of at.x + dx, at.x + dx/2, ... (`halvings` halvings), clipped into the
-    variable bounds `box`, whose violation is below at's, with its Jacobian; None if none."""
+    variable bounds `box`, whose violation is below at's, with its Jacobian and how often
+    the step was halved; None if none."""
     for halving in range(halvings + 1):
         x_new = np.clip(at.x + dx * 0.5 ** halving, *box)
         g_new, jac_new = jac_g(x_new, p)
         g_new = np.asarray(g_new, float).ravel()
         worst = violation(x_new, g_new)
         if np.isfinite(worst) and worst < at.violation:
-            return Projection(x_new, g_new, worst, step), jac_new
+            return Projection(x_new, g_new, worst, step), jac_new, halving
     return None

@@ -17,7 +17,7 @@ import numpy as np
 
 from hopper_planner.formulation import Formulation
 from hopper_planner.options import SolverOptions
-from hopper_planner.polish import project
+from hopper_planner.polish import Steps, project
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # our status when the feasibility problem was stopped at its first feasible iterate
@@ -265,8 +265,9 @@ class CompiledProblem:
         start = time.perf_counter()
         with self._lock:  # the Jacobian shares the NLP's face evaluation with other solves
             result = project(self.form.functions.jacobian(), np.asarray(x0, float), p, bounds,
-                             violation, o.feasible_stop_tolerance, o.warm_projection_steps,
-                             o.polish_regularisation, o.projection_halvings)
+                             violation, o.feasible_stop_tolerance, Steps(
+                                 o.warm_projection_steps, o.polish_regularisation,
+                                 o.projection_halvings, o.projection_halved_in_a_row))
         spent = time.perf_counter() - start
         if not (result.violation <= o.feasible_stop_tolerance  # NaN is no projection
                 and np.all(np.isfinite(result.x))):
@@ -368,6 +369,6 @@ class CompiledProblem:
                 or (deadline is not None and time.perf_counter() >= deadline)):
             return x, g, 0
         result = project(self.form.functions.jacobian(), x, p, bounds, violation,
-                         o.feasible_stop_tolerance, o.polish_steps, o.polish_regularisation,
-                         o.projection_halvings)
+                         o.feasible_stop_tolerance, Steps(o.polish_steps, o.polish_regularisation,
+                                                          o.projection_halvings))
         return result.x, result.g, result.steps

@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hopper_planner.polish import project
+from hopper_planner.polish import Steps, project
 from hopper_planner.solver import bound_violation
 
 
@@ -35,8 +35,8 @@ def test_each_step_squares_the_residual_down_to_round_off():
     v0 = _violation(bounds)(x0, np.asarray(jac_g(x0, [])[0]).ravel())
     history = [v0]
     for steps in (1, 2, 3):
-        history.append(project(jac_g, x0, np.zeros(0), bounds, _violation(bounds), 0.0, steps,
-                               1e-14).violation)
+        history.append(project(jac_g, x0, np.zeros(0), bounds, _violation(bounds), 0.0,
+                               Steps(steps, 1e-14)).violation)
     assert history[1] < 10 * history[0] ** 2, history  # quadratic, not linear, convergence
     assert history[2] < 10 * history[1] ** 2 or history[2] < 1e-14, history
     assert history[-1] < 1e-14, history
@@ -47,7 +47,7 @@ def test_a_variable_at_its_bound_stays_and_a_violated_inequality_reaches_its_bou
     is pulled onto 1.2 with the circle and the curve held."""
     jac_g, bounds = _problem()
     x0 = np.array([0.99494, 0.10051 + 1e-4, 0.1, 1.25 - 0.99494])
-    out = project(jac_g, x0, np.zeros(0), bounds, _violation(bounds), 1e-12, 8, 1e-14)
+    out = project(jac_g, x0, np.zeros(0), bounds, _violation(bounds), 1e-12, Steps(8, 1e-14))
     g = np.asarray(jac_g(out.x, [])[0]).ravel()
     assert out.x[2] == 0.1
     assert abs(g[0]) < 1e-10 and abs(g[1]) < 1e-10 and g[2] <= 1.2 + 1e-10, (g, out)
@@ -59,7 +59,7 @@ def test_no_step_is_taken_that_does_not_lower_the_violation():
     a step that raises the violation is refused: the input comes back, 0 steps."""
     jac_g, bounds = _problem()
     x0 = np.array([1e-3, 1e-3, 0.2, 0.0])            # grad of the circle row is ~0 here
-    out = project(jac_g, x0, np.zeros(0), bounds, _violation(bounds), 0.0, 3, 1e-14)
+    out = project(jac_g, x0, np.zeros(0), bounds, _violation(bounds), 0.0, Steps(3, 1e-14))
     assert out.steps == 0 and np.array_equal(out.x, x0)
 
 
@@ -71,12 +71,18 @@ def test_a_step_that_overshoots_is_halved_until_it_lowers_the_violation():
     jac_g = ca.Function("jac_g", [x, ca.SX.sym("p", 0)], [ca.atan(x), ca.jacobian(ca.atan(x), x)])
     bounds = (np.array([-10.0]), np.array([10.0]), np.zeros(1), np.zeros(1))
     x0, p = np.array([2.0]), np.zeros(0)
-    stuck = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, 8, 1e-14, halvings=0)
+    stuck = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 0))
     assert stuck.steps == 0 and np.array_equal(stuck.x, x0)
-    once = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, 1, 1e-14, halvings=2)
+    once = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(1, 1e-14, 2))
     assert once.steps == 1 and np.isclose(once.x[0], 2.0 - 0.5 * np.arctan(2.0) * 5.0)
-    out = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, 8, 1e-14, halvings=2)
+    out = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2))
     assert out.violation <= 1e-13 and abs(out.x[0]) < 1e-13, out
+    # one halved step in a row allowed: it ends there, short of the target; two: the next
+    # (full) step resets the count and it converges
+    ended = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 1))
+    assert ended.steps == 1 and ended.violation > 0.5, ended
+    kept_on = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 2))
+    assert kept_on.violation <= 1e-13, kept_on
 
 
 def test_a_kept_iterate_is_projected_onto_the_constraints(planner, solved):

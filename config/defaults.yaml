@@ -91,8 +91,9 @@ solver:
                                          # it is the plan, with no IPOPT iteration (0: off)
   projection_halvings: 2                 # a Gauss-Newton step (warm projection, polish) that does not
                                          # lower the violation is halved up to this many times
-  projection_halved_in_a_row: 2          # a warm projection ends after this many halved steps in a row
-                                         # (it is not converging; IPOPT takes over; 0: never)
+  projection_slow_in_a_row: 2            # a warm projection ends after this many slow steps in a row
+                                         # (not converging: IPOPT takes over; 0: never): halved, or
+  projection_slow_ratio: 0.5             # leaving more than this share of the violation before it
 
 formulation:
   impulse_split: linear                  # "paper": eq. (11); "linear": exact for piecewise-linear forces

@@ -39,7 +39,8 @@ class SolverOptions:
     polish_regularisation: float = field(metadata=spec(gt=0.0))
     warm_projection_steps: int = field(metadata=spec(ge=0))
     projection_halvings: int = field(metadata=spec(ge=0))
-    projection_halved_in_a_row: int = field(metadata=spec(ge=0))
+    projection_slow_in_a_row: int = field(metadata=spec(ge=0))
+    projection_slow_ratio: float = field(metadata=spec(gt=0.0, le=1.0))
 
     def check(self, key: str) -> None:
         if self.feasible_stop_tolerance > self.constraint_tolerance:

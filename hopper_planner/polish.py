@@ -5,7 +5,8 @@ them by the minimum-norm step dx with J_A dx = -r_A, where A are the equality ro
 inequality rows outside their bounds (r: the distance to the bound) and J_A their Jacobian in
 the variables not at a bound. Near the constraints each step squares the residual. A step is
 halved (up to ``halvings`` times) until it lowers the largest violation; if none does, or
-after ``halved_in_a_row`` halved steps in a row, the projection ends at the best point seen.
+after ``slow_in_a_row`` slow steps in a row (halved, or leaving more than ``slow_ratio`` of
+the violation), the projection ends at the best point seen.
 Two uses (solver.py):
 
 - the *polish*: IPOPT is stopped at its first feasible iterate (the iteration callback), and
@@ -58,13 +59,15 @@ def _residual(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarr
 class Steps:
     """How far a projection goes: at most `max_steps` Gauss-Newton steps, each solved through
     (J Jᵀ + `regularisation` I) and halved up to `halvings` times until it lowers the
-    violation; it ends after `halved_in_a_row` halved steps in a row (0: never) — outside the
-    region where full steps square the residual, IPOPT does better."""
+    violation; it ends after `slow_in_a_row` slow steps in a row (0: never) — halved, or
+    leaving more than `slow_ratio` of the violation before it: outside the region where full
+    steps square the residual, IPOPT does better."""
 
     max_steps: int
     regularisation: float
     halvings: int = 0
-    halved_in_a_row: int = 0
+    slow_in_a_row: int = 0
+    slow_ratio: float = 1.0
 
 
 def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.ndarray, ...],
@@ -79,7 +82,7 @@ def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.n
     to_scipy = _to_scipy(jac.sparsity())
     g = np.asarray(g, float).ravel()
     best = Projection(x, g, violation(x, g), 0)
-    halved = 0
+    slow = 0
     for step in range(1, steps.max_steps + 1):
         if best.violation <= target:
             break
@@ -92,9 +95,10 @@ def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.n
         better = _lower(jac_g, best, dx, p, (lbx, ubx), violation, steps.halvings, step)
         if better is None:
             break
+        before = best.violation
         best, jac, halving = better
-        halved = halved + 1 if halving else 0
-        if steps.halved_in_a_row and halved >= steps.halved_in_a_row:
+        slow = slow + 1 if halving or best.violation > steps.slow_ratio * before else 0
+        if steps.slow_in_a_row and slow >= steps.slow_in_a_row:
             break
     return best
 

@@ -267,7 +267,8 @@ class CompiledProblem:
             result = project(self.form.functions.jacobian(), np.asarray(x0, float), p, bounds,
                              violation, o.feasible_stop_tolerance, Steps(
                                  o.warm_projection_steps, o.polish_regularisation,
-                                 o.projection_halvings, o.projection_halved_in_a_row))
+                                 o.projection_halvings, o.projection_slow_in_a_row,
+                                 o.projection_slow_ratio))
         spent = time.perf_counter() - start
         if not (result.violation <= o.feasible_stop_tolerance  # NaN is no projection
                 and np.all(np.isfinite(result.x))):

@@ -77,12 +77,16 @@ def test_a_step_that_overshoots_is_halved_until_it_lowers_the_violation():
     assert once.steps == 1 and np.isclose(once.x[0], 2.0 - 0.5 * np.arctan(2.0) * 5.0)
     out = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2))
     assert out.violation <= 1e-13 and abs(out.x[0]) < 1e-13, out
-    # one halved step in a row allowed: it ends there, short of the target; two: the next
-    # (full) step resets the count and it converges
-    ended = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 1))
+    # one slow (halved) step in a row allowed: it ends there, short of the target; two: the
+    # next (full, 0.66 -> 0.27: fast at a slow ratio of 0.5) step resets the count and it
+    # converges; at a slow ratio of 0.1 that step is slow too and it ends after it
+    ended = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 1, 0.5))
     assert ended.steps == 1 and ended.violation > 0.5, ended
-    kept_on = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 2))
+    kept_on = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13,
+                      Steps(8, 1e-14, 2, 2, 0.5))
     assert kept_on.violation <= 1e-13, kept_on
+    strict = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 2, 0.1))
+    assert strict.steps == 2 and strict.violation > 0.1, strict
 
 
 def test_a_kept_iterate_is_projected_onto_the_constraints(planner, solved):

@@ -61,13 +61,15 @@ class Steps:
     (J Jᵀ + `regularisation` I) and halved up to `halvings` times until it lowers the
     violation; it ends after `slow_in_a_row` slow steps in a row (0: never) — halved, or
     leaving more than `slow_ratio` of the violation before it: outside the region where full
-    steps square the residual, IPOPT does better."""
+    steps square the residual, IPOPT does better. No step is taken from a point whose
+    violation is above `start_within`."""
 
     max_steps: int
     regularisation: float
     halvings: int = 0
     slow_in_a_row: int = 0
     slow_ratio: float = 1.0
+    start_within: float = float("inf")  # no step from a point violating more than this
 
 
 def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.ndarray, ...],
@@ -84,7 +86,7 @@ def project(jac_g: ca.Function, x: np.ndarray, p: np.ndarray, bounds: tuple[np.n
     best = Projection(x, g, violation(x, g), 0)
     slow = 0
     for step in range(1, steps.max_steps + 1):
-        if best.violation <= target:
+        if best.violation <= target or best.violation > steps.start_within:
             break
         rows, r = _residual(best.g, lbg, ubg)
         free = np.flatnonzero((best.x > lbx) & (best.x < ubx))  # a variable at a bound stays

@@ -268,10 +268,14 @@ class CompiledProblem:
                              violation, o.feasible_stop_tolerance, Steps(
                                  o.warm_projection_steps, o.polish_regularisation,
                                  o.projection_halvings, o.projection_slow_in_a_row,
-                                 o.projection_slow_ratio))
+                                 o.projection_slow_ratio, o.warm_projection_within))
         spent = time.perf_counter() - start
         if not (result.violation <= o.feasible_stop_tolerance  # NaN is no projection
                 and np.all(np.isfinite(result.x))):
+            if not result.violation <= o.warm_projection_within:
+                return None, spent, (f"not projected: it violates the constraints by "
+                                     f"{result.violation:.2g}, more than "
+                                     f"solver.warm_projection_within")
             return None, spent, (f"its projection onto the constraints ended at violation "
                                  f"{result.violation:.2g} after {result.steps} of "
                                  f"{o.warm_projection_steps} Gauss-Newton steps")

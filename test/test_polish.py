@@ -87,6 +87,9 @@ def test_a_step_that_overshoots_is_halved_until_it_lowers_the_violation():
     assert kept_on.violation <= 1e-13, kept_on
     strict = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 2, 0.1))
     assert strict.steps == 2 and strict.violation > 0.1, strict
+    # from further off than start_within (atan(2) = 1.11 > 1): no step at all
+    far = project(jac_g, x0, p, bounds, _violation(bounds), 1e-13, Steps(8, 1e-14, 2, 2, 0.5, 1.0))
+    assert far.steps == 0 and np.array_equal(far.x, x0), far
 
 
 def test_a_kept_iterate_is_projected_onto_the_constraints(planner, solved):

@@ -86,3 +86,15 @@ def test_a_problem_with_a_cost_is_never_projected(planner):
     assert replan.solver.success and replan.solver.warm_start, replan.solver.message
     assert replan.solver.status != PROJECTED_STATUS and replan.solver.iterations >= 1
     assert "projection" not in replan.solver.message  # not tried at all
+
+
+def test_a_warm_start_far_off_the_constraints_is_not_projected(gap_replan, planner):
+    """The same replan unshifted violates the constraints by 0.95 (the start's momentum),
+    beyond solver.warm_projection_within (0.2): no Gauss-Newton step, IPOPT from it, and the
+    plan says why."""
+    moved, plan = gap_replan
+    replan = planner.plan(moved, warm_start=plan)
+    st = replan.solver
+    assert st.success and st.warm_start and st.status != PROJECTED_STATUS, st.message
+    assert st.iterations >= 1 and st.polish_steps == 0
+    assert "not projected: it violates the constraints by" in st.message

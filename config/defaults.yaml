@@ -85,6 +85,7 @@ solver:
                                          # (up to constraint_tolerance / 2) is projected onto its
                                          # constraints by at most this many Gauss-Newton steps (0: off)
   polish_regularisation: 1.0e-12         # added to J J^T in those steps (dependent rows stay solvable)
+  warm_goal_move: true                   # a warm start for a moved goal is moved to it (warm_shift.py)
   warm_projection_steps: 6               # a feasibility problem's warm start (a previous plan) is first
                                          # projected onto the constraints by at most this many
                                          # Gauss-Newton steps; if that reaches feasible_stop_tolerance

@@ -38,6 +38,7 @@ class SolverOptions:
     polish_steps: int = field(metadata=spec(ge=0))
     polish_regularisation: float = field(metadata=spec(gt=0.0))
     warm_projection_steps: int = field(metadata=spec(ge=0))
+    warm_goal_move: bool = field()
     warm_projection_within: float = field(metadata=spec(gt=0.0))
     projection_halvings: int = field(metadata=spec(ge=0))
     projection_slow_in_a_row: int = field(metadata=spec(ge=0))

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass
 import time
 from typing import Literal, Optional, Union
 
@@ -21,7 +22,7 @@ from hopper_planner.solver import (PROJECTED_STATUS, STALLED_STATUS, CompiledPro
 from hopper_planner.errors import SolveError, TaskError
 from hopper_planner.schedule_search import candidate_knots, recorded_schedule, search
 from hopper_planner.task import Task, with_schedule
-from hopper_planner.warm_shift import shifted_solution
+from hopper_planner.warm_shift import moved_to_goal, shifted_solution
 
 
 def structure_key(task: Task) -> str:
@@ -156,12 +157,13 @@ class Planner:
         form.functions.use_terrain(task.terrain)  # a same-window map: the compiled NLP, its data
         lbx, ubx = form.bounds(task)
         params = form.parameter_values(task)
-        x_warm, shift = _warm_vector(form, task, key, warm, along)
-        if x_warm is not None and x_warm.shape == lbx.shape:
-            x0 = np.clip(x_warm, lbx, ubx)  # the new goal's bounds (c) hold from the start
-            outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit, warm=True)
+        start = _warm_start(form, task, key, warm, along)
+        if start is not None and start.x.shape == lbx.shape:
+            x0 = np.clip(start.x, lbx, ubx)  # the new goal's bounds (c) hold from the start
+            outcome = problem.solve(x0, params, lbx, ubx, stop, deadline, limit,
+                                    warm=np.clip(start.project_from, lbx, ubx))
             plan = extract_plan(form, task, outcome, build_time, source)
-            plan.solver.warm_start, plan.solver.warm_shift_s = True, shift
+            plan.solver.warm_start, plan.solver.warm_shift_s = True, start.shift_s
             if plan.solver.success or (stop is not None and stop.is_set()) or (
                     deadline is not None and time.perf_counter() >= deadline):
                 plan.solution = (key, outcome.x)
@@ -203,20 +205,36 @@ def _preferred_steps(task: Task, warm: Optional[Plan]) -> Optional[int]:
     return steps if plan_fits(concrete, warm) is None else None
 
 
-def _warm_vector(form: Formulation, task: Task, key: str, warm: Optional[Plan], along: float
-                 ) -> tuple[Optional[np.ndarray], float]:
-    """The vector a solve of structure `key` may start from, and the time (s) it was shifted
-    by: `warm`'s solution when it is of that structure, shifted `along` s when it can be
-    (hopper_planner.warm_shift; else unshifted, 0); for a plan without one (read from a file)
-    its knots, when they fit the schedule; else None (the task's guess)."""
+@dataclass(frozen=True)
+class WarmStart:
+    """Where a warm solve starts: IPOPT from `x` (n,), shifted `shift_s` in time; the warm
+    projection from `project_from` (n,): `x` moved to a goal that moved, else `x`."""
+
+    x: np.ndarray
+    shift_s: float
+    project_from: np.ndarray
+
+
+def _warm_start(form: Formulation, task: Task, key: str, warm: Optional[Plan], along: float
+                ) -> Optional[WarmStart]:
+    """The start of a solve of structure `key` from `warm`: its solution when it is of that
+    structure, shifted `along` s when it can be (hopper_planner.warm_shift; else unshifted);
+    for a plan without one (read from a file) its knots, when they fit the schedule; else None
+    (the task's guess). The projection starts from it moved to the task's goal
+    (``solver.warm_goal_move``): measured, that lets small nudges (2 cm) project, where IPOPT
+    from the moved vector took more iterations than from the unmoved one for larger ones
+    (the obstacle's goal 0.3 m further: 79 against 11)."""
     if warm is None:
-        return None, 0.0
-    if warm.solution is not None:
-        if warm.solution[0] != key:
-            return None, 0.0
-        shifted = shifted_solution(form, task, warm, warm.solution[1], along)
-        return (warm.solution[1], 0.0) if shifted is None else (shifted, float(along))
-    return (guess_from_plan(form, task, warm) if plan_fits(task, warm) is None else None), 0.0
+        return None
+    if warm.solution is None:
+        x = guess_from_plan(form, task, warm) if plan_fits(task, warm) is None else None
+        return None if x is None else WarmStart(x, 0.0, x)
+    if warm.solution[0] != key:
+        return None
+    shifted = shifted_solution(form, task, warm, warm.solution[1], along)
+    x, shift = (warm.solution[1], 0.0) if shifted is None else (shifted, float(along))
+    moved = moved_to_goal(form, task, x) if task.solver.warm_goal_move else None
+    return WarmStart(x, shift, x if moved is None else moved)
 
 
 def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
@@ -239,7 +257,9 @@ def extract_plan(form: Formulation, task: Task, outcome, build_time: float,
     if success:
         message = "plan satisfies every constraint within tolerance" + (
             " (first feasible iterate of the zero-cost problem)" if outcome.feasible_stop else "")
-        if outcome.status == PROJECTED_STATUS:
+        if outcome.status == PROJECTED_STATUS and not outcome.polish_steps:
+            message += " (the warm start as it was: it met every constraint, no IPOPT iteration)"
+        elif outcome.status == PROJECTED_STATUS:
             message += (f" (the warm start projected onto the constraints in "
                         f"{outcome.polish_steps} Gauss-Newton steps, no IPOPT iteration)")
         elif outcome.polish_steps:

@@ -229,17 +229,19 @@ class CompiledProblem:
 
     def solve(self, x0: np.ndarray, p: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
               stop: Optional[StopFlag] = None, deadline: Optional[float] = None,
-              limit: Optional[TryLimit] = None, warm: bool = False) -> "SolveOutcome":
+              limit: Optional[TryLimit] = None, warm: Optional[np.ndarray] = None
+              ) -> "SolveOutcome":
         """Solve from x0; `deadline` (a time.perf_counter() value) and `limit` end the solve
         early (below IPOPT's own max_wall_time and max_iter). With a quasi-Newton first solve
         that fails, the exact Hessian's solve follows: its outcome, with both solves'
-        iterations and time, and ``fallback`` saying why the first gave way. A `warm` x0 (a
-        previous plan's solution) of a feasibility problem is first projected onto the
-        constraints (:meth:`_project_start`): the plan when that reaches the feasible stop,
-        else IPOPT starts from x0 as given, the projection's time counted in its own."""
-        if not warm:
+        iterations and time, and ``fallback`` saying why the first gave way. For a warm x0 (a
+        previous plan's solution), `warm` (n,) — x0 itself or a variant of it — is first
+        projected onto the constraints of a feasibility problem (:meth:`_project_start`):
+        the plan when that reaches the feasible stop, else IPOPT starts from x0, the
+        projection's time counted in its own."""
+        if warm is None:
             return self._solve_ipopt(x0, p, lbx, ubx, stop, deadline, limit)
-        projected, spent, why = self._project_start(x0, p, lbx, ubx, stop, deadline)
+        projected, spent, why = self._project_start(warm, p, lbx, ubx, stop, deadline)
         if projected is not None:
             return projected
         outcome = self._solve_ipopt(x0, p, lbx, ubx, stop, deadline, limit)

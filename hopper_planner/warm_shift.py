@@ -1,4 +1,4 @@
-"""The previous solution shifted in time: the warm start of a receding-horizon replan.
+"""The previous solution shifted in time, or moved to a nudged goal: warm starts of replans.
 
 A replan from the state `s` seconds along a plan keeps the plan's schedule (same knots, same
 contact pattern), so its solution vector fits the new NLP. Used as it is, its first phase
@@ -16,6 +16,13 @@ unshifted gap 3 / 8, obstacle 3 / 5, somersault 4 / 5, their rest-goal tasks 4 /
 Only the first phase is shifted: a start past its end minus K1 · dt_min (the robot took off, or
 the phase would need intervals below the bound (i)) is not a shift of this schedule, and the
 solution is used unshifted.
+
+A goal moved by Δ (:func:`moved_to_goal`): clipped into the new goal's bounds the last knot
+alone would jump by Δ. Instead every knot's CoM moves by w(t) Δ, w = 3σ² - 2σ³ of σ = t / T
+(0 at the start, 1 at the goal, no slope at either end, so the start's and a rest goal's
+velocities are kept), each contact location by w at its stance's middle (the last by Δ: a rest
+goal's foot stays under the CoM) onto the terrain's surface there, the flight foot between
+its two contact locations' moves, and the limb velocities with the foot.
 """
 from __future__ import annotations
 
@@ -26,6 +33,7 @@ import numpy as np
 from hopper_planner import dense
 from hopper_planner import quaternion as Q
 from hopper_planner.formulation import Formulation
+from hopper_planner.phases import PhaseSchedule
 from hopper_planner.plan import Plan
 from hopper_planner.task import Task
 
@@ -91,3 +99,43 @@ def _shift_gains(gamma: np.ndarray, contact_set: tuple[int, ...], end: int, plan
     table = np.vstack([old, last])  # (end + 1, 4)
     for j in range(gamma.shape[1]):
         gamma[rows, j] = np.interp(times[:end], knots_t, table[:, j])
+
+
+def moved_to_goal(form: Formulation, task: Task, x: np.ndarray) -> Optional[np.ndarray]:
+    """Solution vector `x` (n,) of a plan on `task`'s schedule whose goal CoM was elsewhere,
+    moved to `task`'s goal (module docstring); None when the goal did not move. `x` is not
+    modified."""
+    v = form.variables.unpack(np.array(x, float, copy=True))  # views of the copy
+    delta = np.asarray(task.goal.com, float) - v["com"][-1]
+    if not np.any(delta):
+        return None
+    ph = task.phases
+    t = np.concatenate([[0.0], np.cumsum(v["dt"].ravel())])  # (N + 1,)
+    sigma = t / t[-1]
+    w = sigma * sigma * (3.0 - 2.0 * sigma)  # (N + 1,): 0 -> 1, flat at both ends
+    v["com"] += w[1:, None] * delta[None, :]
+    stations = v["stance"]
+    weights = np.array([w[(p.start + p.end) // 2] for p in ph.contact_phases])
+    weights[-1] = 1.0
+    stations[:, :2] += weights[:, None] * delta[None, :2]
+    stations[:, 2] = task.terrain.numeric("surface", stations[:, :2])
+    foot_move = _foot_moves(ph, weights, delta)  # (N + 1, 3)
+    flight = list(ph.flight_set)
+    v["flight_foot"] += foot_move[flight]
+    intervals = np.asarray(ph.flight_intervals, int)
+    v["limb_velocity"] += ((foot_move[intervals + 1] - foot_move[intervals])
+                           / v["dt"].ravel()[intervals, None])
+    return form.variables.pack(v)
+
+
+def _foot_moves(ph: PhaseSchedule, weights: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """How far (N + 1, 3) the foot moves at each knot: its stance's weight times Δ (x, y) at
+    the contact knots, linear in the knot index between them in flight (z: the stations are
+    put onto the terrain apart from this, so the flight foot follows Δ z the same way)."""
+    at_contact = np.full(ph.n_knots, np.nan)
+    for k, j in enumerate(ph.stance_of_knot):
+        if j is not None:
+            at_contact[k] = weights[j]
+    known = np.flatnonzero(~np.isnan(at_contact))
+    share = np.interp(np.arange(ph.n_knots), known, at_contact[known])
+    return share[:, None] * delta[None, :]

@@ -98,3 +98,20 @@ def test_a_warm_start_far_off_the_constraints_is_not_projected(gap_replan, plann
     assert st.success and st.warm_start and st.status != PROJECTED_STATUS, st.message
     assert st.iterations >= 1 and st.polish_steps == 0
     assert "not projected: it violates the constraints by" in st.message
+
+
+def test_a_goal_nudged_by_two_centimetres_is_the_plan_moved_and_projected(solved, planner):
+    """The gap's goal 2 cm further in x: the warm start moved to the new goal
+    (warm_shift.moved_to_goal) projects onto the constraints — no IPOPT iteration (4 from the
+    unmoved plan, measured) — ends at the new goal, and re-integrates within every check."""
+    task, plan = solved["gap"]
+    concrete = concrete_task(task, plan)
+    goal = dataclasses.replace(concrete.goal, com=(concrete.goal.com[0] + 0.02,
+                                                   *concrete.goal.com[1:]))
+    nudged = concrete.replace(goal=goal)
+    replan = planner.plan(nudged, warm_start=plan)
+    assert replan.solver.success and replan.solver.status == PROJECTED_STATUS, \
+        replan.solver.message
+    assert np.allclose(replan.com[-1], goal.com, atol=1e-9)
+    verdict = validate(nudged, replan, nudged.validation)
+    assert verdict.feasible, [c.message for c in verdict.checks if not c.passed]

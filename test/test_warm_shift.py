@@ -12,7 +12,7 @@ from hopper_planner import dense
 from hopper_planner.schedule_search import concrete_task
 from hopper_planner.solver import bound_violation
 from hopper_planner.task import load_task
-from hopper_planner.warm_shift import shifted_solution
+from hopper_planner.warm_shift import moved_to_goal, shifted_solution
 
 ALONG = 0.1  # s: the replan of issue 10
 
@@ -96,3 +96,35 @@ def test_a_start_past_what_the_first_stance_can_give_up_is_not_shifted(gap_repla
     assert shifted_solution(form, moved, plan, plan.solution[1], 0.0) is None
     replan = planner.plan(moved, warm_start=plan, warm_along=late)
     assert replan.solver.warm_start and replan.solver.warm_shift_s == 0.0
+
+
+def test_a_solution_moved_to_a_nudged_goal_ends_there_keeps_its_start_and_its_foot_kinematics(
+        solved, planner):
+    """The gap plan's solution moved to a goal 5 cm further in x and 3 cm in y: its CoMs move
+    by w(t/T) Δ, w = 3σ² - 2σ³ (the last onto the new goal, the first barely: w is flat at the
+    start), the last contact location moved by Δ (x, y) onto the terrain's surface, the first
+    one by almost nothing; the foot-kinematics rows (eq. 3: limb velocities against the foot's
+    motion) stay as satisfied as before; an unmoved goal gives None."""
+    task, plan = solved["gap"]
+    concrete = concrete_task(task, plan)
+    form = planner.compile(concrete, plan.solution[0])[0].form
+    x = plan.solution[1]
+    assert moved_to_goal(form, concrete, x) is None
+    delta = np.array([0.05, 0.03, 0.0])
+    goal = dataclasses.replace(concrete.goal, com=tuple(np.asarray(concrete.goal.com) + delta))
+    nudged = concrete.replace(goal=goal)
+    moved = moved_to_goal(form, nudged, x)
+    new, old = form.variables.unpack(moved), form.variables.unpack(x)
+    assert np.allclose(new["com"][-1], goal.com, atol=1e-12)
+    t = np.concatenate([[0.0], np.cumsum(old["dt"].ravel())])
+    sigma = t[1:] / t[-1]
+    w = 3.0 * sigma ** 2 - 2.0 * sigma ** 3
+    assert np.allclose(new["com"] - old["com"], w[:, None] * delta[None, :], atol=1e-12)
+    assert w[0] < 0.01  # flat at the start: the first knot after it barely moves
+    assert np.allclose(new["stance"][-1, :2] - old["stance"][-1, :2], delta[:2], atol=1e-12)
+    surface = nudged.terrain.numeric("surface", new["stance"][:, :2])
+    assert np.allclose(new["stance"][:, 2], surface, atol=1e-12)
+    assert np.linalg.norm(new["stance"][0, :2] - old["stance"][0, :2]) < 0.05 * 0.06
+    g = lambda v, t: np.asarray(form.constraint_function()(v, form.parameter_values(t))).ravel()  # noqa: E731
+    rows = [i for i, name in enumerate(form.constraints.row_group) if name == "foot_kinematics"]
+    assert np.max(np.abs(g(moved, nudged)[rows])) <= np.max(np.abs(g(x, concrete)[rows])) + 1e-12

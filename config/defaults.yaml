@@ -84,7 +84,8 @@ solver:
   polish_steps: 3                        # a feasibility problem's plan kept short of feasible_stop_tolerance
                                          # (up to constraint_tolerance / 2) is projected onto its
                                          # constraints by at most this many Gauss-Newton steps (0: off)
-  polish_regularisation: 1.0e-12         # added to J J^T in those steps (dependent rows stay solvable)
+  polish_regularisation: 1.0e-12         # added to J J^T in those steps and the warm projection's
+                                         # (dependent rows stay solvable)
   warm_goal_move: true                   # a warm start for a moved goal is moved to it (warm_shift.py)
   warm_projection_steps: 6               # a feasibility problem's warm start (a previous plan) is first
                                          # projected onto the constraints by at most this many

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
 import time
+from dataclasses import dataclass
 from typing import Literal, Optional, Union
 
 import numpy as np

@@ -221,9 +221,9 @@ def _warm_start(form: Formulation, task: Task, key: str, warm: Optional[Plan], a
     structure, shifted `along` s when it can be (hopper_planner.warm_shift; else unshifted);
     for a plan without one (read from a file) its knots, when they fit the schedule; else None
     (the task's guess). The projection starts from it moved to the task's goal
-    (``solver.warm_goal_move``): measured, that lets small nudges (2 cm) project, where IPOPT
-    from the moved vector took more iterations than from the unmoved one for larger ones
-    (the obstacle's goal 0.3 m further: 79 against 11)."""
+    (``solver.warm_goal_move``; docs/formulation.md "Warm projection"): goals moved up to
+    0.1 m across the hop then project; IPOPT keeps the unmoved start, from which it took
+    fewer iterations than from a moved one.
     if warm is None:
         return None
     if warm.solution is None:

@@ -33,7 +33,6 @@ import numpy as np
 from hopper_planner import dense
 from hopper_planner import quaternion as Q
 from hopper_planner.formulation import Formulation
-from hopper_planner.phases import PhaseSchedule
 from hopper_planner.plan import Plan
 from hopper_planner.task import Task
 
@@ -103,39 +102,29 @@ def _shift_gains(gamma: np.ndarray, contact_set: tuple[int, ...], end: int, plan
 
 def moved_to_goal(form: Formulation, task: Task, x: np.ndarray) -> Optional[np.ndarray]:
     """Solution vector `x` (n,) of a plan on `task`'s schedule whose goal CoM was elsewhere,
-    moved to `task`'s goal (module docstring); None when the goal did not move. `x` is not
-    modified."""
+    moved to `task`'s goal (module docstring); None when the goal did not move or the schedule
+    has no flight. `x` is not modified."""
     v = form.variables.unpack(np.array(x, float, copy=True))  # views of the copy
     delta = np.asarray(task.goal.com, float) - v["com"][-1]
-    if not np.any(delta):
-        return None
     ph = task.phases
-    t = np.concatenate([[0.0], np.cumsum(v["dt"].ravel())])  # (N + 1,)
-    sigma = t / t[-1]
-    w = sigma * sigma * (3.0 - 2.0 * sigma)  # (N + 1,): 0 -> 1, flat at both ends
+    if not np.any(delta) or not ph.flight_phases:
+        return None
+    t = np.concatenate([[0.0], np.cumsum(v["dt"].ravel())])  # (N + 1,) knot times
+    w = _first_flight_ramp(t, ph.flight_phases[0].start, ph.flight_phases[0].end)
     v["com"] += w[1:, None] * delta[None, :]
     stations = v["stance"]
-    weights = np.array([w[(p.start + p.end) // 2] for p in ph.contact_phases])
-    weights[-1] = 1.0
-    stations[:, :2] += weights[:, None] * delta[None, :2]
-    stations[:, 2] = task.terrain.numeric("surface", stations[:, :2])
-    foot_move = _foot_moves(ph, weights, delta)  # (N + 1, 3)
-    flight = list(ph.flight_set)
-    v["flight_foot"] += foot_move[flight]
+    stations[1:, :2] += delta[None, :2]  # every contact after the first flight, rigidly
+    stations[1:, 2] = task.terrain.numeric("surface", stations[1:, :2])
+    move = w[:, None] * delta[None, :]  # (N + 1, 3): the foot rides with the body in flight
+    v["flight_foot"] += move[list(ph.flight_set)]
     intervals = np.asarray(ph.flight_intervals, int)
-    v["limb_velocity"] += ((foot_move[intervals + 1] - foot_move[intervals])
-                           / v["dt"].ravel()[intervals, None])
+    v["limb_velocity"] += (move[intervals + 1] - move[intervals]) / v["dt"].ravel()[intervals, None]
     return form.variables.pack(v)
 
 
-def _foot_moves(ph: PhaseSchedule, weights: np.ndarray, delta: np.ndarray) -> np.ndarray:
-    """How far (N + 1, 3) the foot moves at each knot: its stance's weight times Δ (x, y) at
-    the contact knots, linear in the knot index between them in flight (z: the stations are
-    put onto the terrain apart from this, so the flight foot follows Δ z the same way)."""
-    at_contact = np.full(ph.n_knots, np.nan)
-    for k, j in enumerate(ph.stance_of_knot):
-        if j is not None:
-            at_contact[k] = weights[j]
-    known = np.flatnonzero(~np.isnan(at_contact))
-    share = np.interp(np.arange(ph.n_knots), known, at_contact[known])
-    return share[:, None] * delta[None, :]
+def _first_flight_ramp(t: np.ndarray, start: int, end: int) -> np.ndarray:
+    """Weights (N + 1,) of the move per knot: 0 up to the first flight's take-off knot
+    `start`, 3σ² - 2σ³ of σ = (t - t_start) / (t_end - t_start) over the flight, 1 from its
+    landing knot `end` on."""
+    sigma = np.clip((t - t[start]) / (t[end] - t[start]), 0.0, 1.0)
+    return sigma * sigma * (3.0 - 2.0 * sigma)

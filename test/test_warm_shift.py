@@ -98,13 +98,14 @@ def test_a_start_past_what_the_first_stance_can_give_up_is_not_shifted(gap_repla
     assert replan.solver.warm_start and replan.solver.warm_shift_s == 0.0
 
 
-def test_a_solution_moved_to_a_nudged_goal_ends_there_keeps_its_start_and_its_foot_kinematics(
+def test_a_solution_moved_to_a_nudged_goal_moves_in_its_first_flight_and_keeps_its_levers(
         solved, planner):
-    """The gap plan's solution moved to a goal 5 cm further in x and 3 cm in y: its CoMs move
-    by w(t/T) Δ, w = 3σ² - 2σ³ (the last onto the new goal, the first barely: w is flat at the
-    start), the last contact location moved by Δ (x, y) onto the terrain's surface, the first
-    one by almost nothing; the foot-kinematics rows (eq. 3: limb velocities against the foot's
-    motion) stay as satisfied as before; an unmoved goal gives None."""
+    """The gap plan's solution moved to a goal 5 cm further in x and 3 cm in y: the CoM stays
+    through the first stance, moves by (3σ² - 2σ³) Δ over the first flight and by Δ after it
+    (the last knot onto the new goal); the first contact location stays, every later one moves
+    by Δ (x, y) onto the terrain's surface; so no lever arm (p - c) of a contact force changes
+    and the rotational rows (eq. 14) keep their residuals, as the foot-kinematics rows (eq. 3)
+    keep theirs; an unmoved goal gives None."""
     task, plan = solved["gap"]
     concrete = concrete_task(task, plan)
     form = planner.compile(concrete, plan.solution[0])[0].form
@@ -115,16 +116,21 @@ def test_a_solution_moved_to_a_nudged_goal_ends_there_keeps_its_start_and_its_fo
     nudged = concrete.replace(goal=goal)
     moved = moved_to_goal(form, nudged, x)
     new, old = form.variables.unpack(moved), form.variables.unpack(x)
-    assert np.allclose(new["com"][-1], goal.com, atol=1e-12)
+    flight = concrete.phases.flight_phases[0]
     t = np.concatenate([[0.0], np.cumsum(old["dt"].ravel())])
-    sigma = t[1:] / t[-1]
+    sigma = np.clip((t - t[flight.start]) / (t[flight.end] - t[flight.start]), 0.0, 1.0)
     w = 3.0 * sigma ** 2 - 2.0 * sigma ** 3
-    assert np.allclose(new["com"] - old["com"], w[:, None] * delta[None, :], atol=1e-12)
-    assert w[0] < 0.01  # flat at the start: the first knot after it barely moves
-    assert np.allclose(new["stance"][-1, :2] - old["stance"][-1, :2], delta[:2], atol=1e-12)
+    assert np.allclose(new["com"] - old["com"], w[1:, None] * delta[None, :], atol=1e-12)
+    assert np.allclose(new["com"][-1], goal.com, atol=1e-12)
+    assert np.array_equal(new["stance"][0], old["stance"][0])
+    assert np.allclose(new["stance"][1:, :2] - old["stance"][1:, :2], delta[:2], atol=1e-12)
     surface = nudged.terrain.numeric("surface", new["stance"][:, :2])
     assert np.allclose(new["stance"][:, 2], surface, atol=1e-12)
-    assert np.linalg.norm(new["stance"][0, :2] - old["stance"][0, :2]) < 0.05 * 0.06
-    g = lambda v, t: np.asarray(form.constraint_function()(v, form.parameter_values(t))).ravel()  # noqa: E731
-    rows = [i for i, name in enumerate(form.constraints.row_group) if name == "foot_kinematics"]
-    assert np.max(np.abs(g(moved, nudged)[rows])) <= np.max(np.abs(g(x, concrete)[rows])) + 1e-12
+
+    def residuals(v, t_, group):
+        g = np.asarray(form.constraint_function()(v, form.parameter_values(t_))).ravel()
+        return g[[i for i, name in enumerate(form.constraints.row_group) if name == group]]
+
+    for group in ("rotation", "foot_kinematics"):
+        assert np.allclose(residuals(moved, nudged, group), residuals(x, concrete, group),
+                           atol=1e-9), group

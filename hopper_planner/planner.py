@@ -223,7 +223,7 @@ def _warm_start(form: Formulation, task: Task, key: str, warm: Optional[Plan], a
     (the task's guess). The projection starts from it moved to the task's goal
     (``solver.warm_goal_move``; docs/formulation.md "Warm projection"): goals moved up to
     0.1 m across the hop then project; IPOPT keeps the unmoved start, from which it took
-    fewer iterations than from a moved one.
+    fewer iterations than from a moved one."""
     if warm is None:
         return None
     if warm.solution is None:

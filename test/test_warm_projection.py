@@ -11,9 +11,9 @@ import pytest
 
 from hopper_planner import dense
 from hopper_planner.planner import Planner, structure_key
-from hopper_planner.task import load_task
 from hopper_planner.schedule_search import concrete_task
 from hopper_planner.solver import PROJECTED_STATUS, bound_violation
+from hopper_planner.task import load_task
 from hopper_planner.validation import validate
 from hopper_planner.warm_shift import shifted_solution
 
@@ -33,7 +33,8 @@ def test_a_replan_along_the_plan_is_the_shifted_plan_projected_onto_the_constrai
     iteration, 1..warm_projection_steps Gauss-Newton steps: 3 measured), every constraint and
     bound within feasible_stop_tolerance, from the new start; the re-integration of its forces
     passes every check (the physical test); and the projection moved the shifted vector little
-    (a minimum-norm correction: 0.07 s of an interval at most, measured below 0.01)."""
+    (a minimum-norm correction: no variable by 0.02 or more; measured 0.0036, a CoM 3.6 mm,
+    an interval 2.5 ms)."""
     moved, plan = gap_replan
     replan = planner.plan(moved, warm_start=plan, warm_along=ALONG)
     st = replan.solver
@@ -53,7 +54,7 @@ def test_a_replan_along_the_plan_is_the_shifted_plan_projected_onto_the_constrai
     verdict = validate(moved, replan, moved.validation)
     assert verdict.feasible, [c.message for c in verdict.checks if not c.passed]
     shifted = np.clip(shifted_solution(form, moved, plan, plan.solution[1], ALONG), lbx, ubx)
-    assert np.max(np.abs(x - shifted)) < 0.07
+    assert np.max(np.abs(x - shifted)) < 0.02
 
 
 def test_a_projection_short_of_the_feasible_stop_gives_way_to_ipopt_from_the_warm_start():

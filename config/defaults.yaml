@@ -91,9 +91,9 @@ solver:
                                          # projected onto the constraints by at most this many
                                          # Gauss-Newton steps; if that reaches feasible_stop_tolerance
                                          # it is the plan, with no IPOPT iteration (0: off)
-  warm_projection_within: 0.2            # ... a warm start violating them by at most this: measured,
-                                         # shifted replans start at 0.07-0.14 and project; nudged
-                                         # goals start at 0.25-1.3 and do not
+  warm_projection_within: 0.5            # ... a warm start violating them by at most this: measured,
+                                         # shifted replans start at 0.07-0.24 and project; unshifted
+                                         # ones at 0.78-0.95 (their start's momentum) do not
   projection_halvings: 2                 # a Gauss-Newton step (warm projection, polish) that does not
                                          # lower the violation is halved up to this many times
   projection_slow_in_a_row: 2            # a warm projection ends after this many slow steps in a row

@@ -564,7 +564,7 @@ def test_a_replan_from_odometry_along_the_plan_is_the_plan_projected_and_feasibl
     client.odom_pub.publish(odom)
     time.sleep(0.3)  # taken as the start of the goal that follows
     replan = plan_goal()
-    assert replan["ipopt_status"] == "Warm_Start_Projected", replan
+    assert replan["ipopt_status"] == "Warm_Start_Projected", planner._last_plan.solver.message
     assert replan["iterations"] == "0" and replan["hessian"] == "none", replan
     assert float(replan["warm_shift_s"]) == pytest.approx(float(times[np.argmin(
         np.abs(times - 0.1))]), abs=1e-3), replan  # the status prints 4 digits

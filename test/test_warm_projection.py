@@ -91,7 +91,7 @@ def test_a_problem_with_a_cost_is_never_projected(planner):
 
 def test_a_warm_start_far_off_the_constraints_is_not_projected(gap_replan, planner):
     """The same replan unshifted violates the constraints by 0.95 (the start's momentum),
-    beyond solver.warm_projection_within (0.2): no Gauss-Newton step, IPOPT from it, and the
+    beyond solver.warm_projection_within (0.5): no Gauss-Newton step, IPOPT from it, and the
     plan says why."""
     moved, plan = gap_replan
     replan = planner.plan(moved, warm_start=plan)

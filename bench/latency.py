@@ -52,7 +52,6 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from sensor_msgs.msg import PointCloud2
 
-from hopper_planner import quaternion as Q
 from hopper_planner.problem_cache import ENV
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
@@ -168,19 +167,8 @@ def send_goal(client: Client, y: float) -> None:
 def odometry_along(client: Client, plan: MultiDOFJointTrajectory) -> tuple[Odometry, tuple]:
     """The plan's state at the knot nearest ALONG s into it, as body-frame Odometry stamped
     with that knot's time (the plan's stamp is its start state's time)."""
-    times = np.array([conv.seconds(p.time_from_start) for p in plan.points])
-    point = plan.points[int(np.argmin(np.abs(times - ALONG)))]
-    pose, twist = point.transforms[0], point.velocities[0]
-    q = np.array([pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z])
-    v = Q.rotate_inverse(q, np.array([twist.linear.x, twist.linear.y, twist.linear.z]))
-    w = Q.rotate_inverse(q, np.array([twist.angular.x, twist.angular.y, twist.angular.z]))
-    odom = Odometry(header=client.header(), child_frame_id="base_link")
-    odom.header.stamp = conv.stamp_plus(plan.header.stamp, conv.seconds(point.time_from_start))
-    odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
-        pose.translation.x, pose.translation.y, pose.translation.z)
-    odom.pose.pose.orientation = pose.rotation
-    (odom.twist.twist.linear.x, odom.twist.twist.linear.y, odom.twist.twist.linear.z) = v
-    (odom.twist.twist.angular.x, odom.twist.twist.angular.y, odom.twist.twist.angular.z) = w
+    odom = conv.odometry_along(plan, ALONG, "base_link")
+    odom.header.frame_id = client.header().frame_id
     return odom, conv.stamp_key(odom.header.stamp)
 
 

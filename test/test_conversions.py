@@ -164,6 +164,27 @@ def test_odometry_twist_is_read_in_the_body_frame():
     assert np.allclose(start.angular_velocity, [0.0, 0.0, 0.5])
 
 
+def test_odometry_along_a_plan_is_the_plan_s_state_at_that_knot(solved):
+    """conv.odometry_along (what a robot's odometry would report on the plan): read back by
+    start_from_odometry, the knot nearest the time asked for gives the Plan's own CoM,
+    world velocity, orientation and body rate there (the somersault in flight, where body and
+    world rates differ), stamped the plan's stamp plus that knot's time."""
+    _, plan = solved["somersault"]
+    traj = conv.plan_to_trajectory(plan, HEADER)
+    along = 0.5 * plan.t[-1]
+    k = int(np.argmin(np.abs(plan.t - along)))
+    odom = conv.odometry_along(traj, along, "base_link")
+    start = conv.start_from_odometry(odom, 1e-6)
+    assert np.allclose(start.com, plan.com[k], atol=1e-9)
+    assert np.allclose(start.velocity, plan.velocity[k], atol=1e-9)
+    assert Q.angle_between(start.orientation, plan.quat_wxyz[k]) < 1e-9
+    assert np.allclose(start.angular_velocity, plan.omega_body[k], atol=1e-9)
+    assert np.linalg.norm(plan.omega_body[k] - Q.rotate(plan.quat_wxyz[k], plan.omega_body[k])) > 0.1
+    stamp = conv.key_ns(conv.stamp_key(odom.header.stamp)) - conv.key_ns(conv.stamp_key(HEADER.stamp))
+    assert abs(stamp * 1e-9 - plan.t[k]) < 1e-8
+    assert odom.header.frame_id == "map" and odom.child_frame_id == "base_link"
+
+
 @pytest.mark.parametrize("q, reason", [
     (Quaternion(x=0.0, y=0.0, z=0.0, w=2.0), "not a unit quaternion"),
     (Quaternion(x=float("nan"), y=0.0, z=0.0, w=1.0), "NaN"),

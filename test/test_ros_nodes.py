@@ -508,13 +508,7 @@ def test_a_plan_from_later_odometry_starts_from_the_last_plan_shifted_in_time(sy
         time.sleep(0.3)  # taken as the start before the goal that follows
 
     def plan_goal():
-        start, plans = len(client.states()), client.count("plan")
-        client.send_goal(0.0, 0.8, 0.0)
-        assert wait_for(_finished(client, start), TIMEOUT)
-        done = client.states()[-1]
-        assert done["state"] == "succeeded", done
-        assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
-        return done
+        return _plan_goal(client, 0.8)
 
     plan_goal()
     knot = client.last("plan").points[0].transforms[0]
@@ -528,49 +522,39 @@ def test_a_plan_from_later_odometry_starts_from_the_last_plan_shifted_in_time(sy
     assert shifted["warm_start"] == "true"
 
 
+def _plan_goal(client, y: float) -> dict[str, str]:
+    """Send the goal (0, y) and wait for its plan: its final status (succeeded)."""
+    start, plans = len(client.states()), client.count("plan")
+    client.send_goal(0.0, y, 0.0)
+    assert wait_for(_finished(client, start), TIMEOUT)
+    done = client.states()[-1]
+    assert done["state"] == "succeeded", done
+    assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
+    return done
+
+
 def test_a_replan_from_odometry_along_the_plan_is_the_plan_projected_and_feasible(system):
     """Odometry at the state 0.1 s along the current plan (its knot nearest 0.1 s, stamped with
     that knot's time): the replan is the plan shifted and projected onto the constraints
     (ipopt_status Warm_Start_Projected, 0 IPOPT iterations, hessian none), starts at that
     state, and the simulator's re-integration finds it feasible."""
     planner, _, client = system
-    from nav_msgs.msg import Odometry
-
-    def plan_goal():
-        start, plans = len(client.states()), client.count("plan")
-        client.send_goal(0.0, 0.85, 0.0)  # a goal of its own: not the one tests before sent
-        assert wait_for(_finished(client, start), TIMEOUT)
-        done = client.states()[-1]
-        assert done["state"] == "succeeded", done
-        assert wait_for(lambda: client.count("plan") == plans + 1, 10.0)
-        return done
-
-    plan_goal()
+    goal_y = 0.85  # a goal of its own: not the one tests before sent
+    _plan_goal(client, goal_y)
     current = client.last("plan")
-    times = np.array([conv.seconds(p.time_from_start) for p in current.points])
-    point = current.points[int(np.argmin(np.abs(times - 0.1)))]
-    pose, twist = point.transforms[0], point.velocities[0]
-    q = np.array([pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z])
-    odom = Odometry(header=client.header(), child_frame_id="base_link")
-    odom.header.stamp = conv.stamp_plus(current.header.stamp, conv.seconds(point.time_from_start))
-    odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z = (
-        pose.translation.x, pose.translation.y, pose.translation.z)
-    odom.pose.pose.orientation = pose.rotation
-    linear = Q.rotate_inverse(q, np.array([twist.linear.x, twist.linear.y, twist.linear.z]))
-    angular = Q.rotate_inverse(q, np.array([twist.angular.x, twist.angular.y, twist.angular.z]))
-    (odom.twist.twist.linear.x, odom.twist.twist.linear.y, odom.twist.twist.linear.z) = linear
-    (odom.twist.twist.angular.x, odom.twist.twist.angular.y,
-     odom.twist.twist.angular.z) = angular
+    odom = conv.odometry_along(current, 0.1, "base_link")
     client.odom_pub.publish(odom)
     time.sleep(0.3)  # taken as the start of the goal that follows
-    replan = plan_goal()
+    replan = _plan_goal(client, goal_y)
     assert replan["ipopt_status"] == "Warm_Start_Projected", planner._last_plan.solver.message
     assert replan["iterations"] == "0" and replan["hessian"] == "none", replan
-    assert float(replan["warm_shift_s"]) == pytest.approx(float(times[np.argmin(
-        np.abs(times - 0.1))]), abs=1e-3), replan  # the status prints 4 digits
+    shift = conv.key_ns(conv.stamp_key(odom.header.stamp)) - conv.key_ns(
+        conv.stamp_key(current.header.stamp))
+    assert float(replan["warm_shift_s"]) == pytest.approx(shift * 1e-9, abs=1e-3), replan
     first = client.last("plan").points[0].transforms[0].translation
-    assert np.allclose((first.x, first.y, first.z), (pose.translation.x, pose.translation.y,
-                                                      pose.translation.z), atol=1e-6)
+    position = odom.pose.pose.position
+    assert np.allclose((first.x, first.y, first.z), (position.x, position.y, position.z),
+                       atol=1e-6)
     key = conv.stamp_key(client.last("plan").header.stamp)
     assert wait_for(lambda: _verdict_for(client, key) is not None, TIMEOUT)
     assert conv.status_values(_verdict_for(client, key))["feasible"] == "True"

@@ -190,6 +190,27 @@ def start_from_odometry(msg: Odometry, quaternion_tolerance: float) -> StartStat
     return StartState(com=com, velocity=Q.rotate(q, v_body), orientation=q, angular_velocity=w_body)
 
 
+def odometry_along(plan: MultiDOFJointTrajectory, along: float, child_frame_id: str
+                   ) -> Odometry:
+    """The state of `plan` (as :func:`plan_to_trajectory` writes it) at its point nearest
+    `along` s after its start, as Odometry (the inverse of :func:`start_from_odometry`): pose
+    in the plan's frame, twist in the body frame, stamped with that point's time."""
+    times = np.array([seconds(p.time_from_start) for p in plan.points])
+    point = plan.points[int(np.argmin(np.abs(times - along)))]
+    pose, twist = point.transforms[0], point.velocities[0]
+    q = np.array([pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z])
+    v = Q.rotate_inverse(q, np.array([twist.linear.x, twist.linear.y, twist.linear.z]))
+    w = Q.rotate_inverse(q, np.array([twist.angular.x, twist.angular.y, twist.angular.z]))
+    header = Header(stamp=stamp_plus(plan.header.stamp, seconds(point.time_from_start)),
+                    frame_id=plan.header.frame_id)
+    odom = Odometry(header=header, child_frame_id=child_frame_id)
+    odom.pose.pose.position = Point(x=pose.translation.x, y=pose.translation.y,
+                                    z=pose.translation.z)
+    odom.pose.pose.orientation = pose.rotation
+    odom.twist.twist = Twist(linear=_vector3(v), angular=_vector3(w))
+    return odom
+
+
 def transform_start(start: StartState, transform: Sequence[float]) -> StartState:
     """A start state given in frame A, expressed in the planning frame P, where `transform`
     (7,) = [x, y, z, qw, qx, qy, qz] is the pose of A in P (a static transform). The body

@@ -41,7 +41,8 @@ class SolverStats:
     n_constraints: int = 0
     objective: float = 0.0
     message: str = ""
-    build_source: str = ""  # "built", "disk" (restored from the disk cache) or "memory"
+    build_source: str = ""  # "built", "disk" (a serialised disk-cache entry), "library" (its
+    # native library, problem_cache.py) or "memory"
     warm_start: bool = False  # started from a previous plan's solution (Planner.plan warm_start)
     hessian: str = "exact"  # of the solve that gave the plan: "exact", "limited-memory" (L-BFGS)
     # or "none" (status Warm_Start_Projected: the warm start projected, no IPOPT iteration)

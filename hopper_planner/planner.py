@@ -40,11 +40,19 @@ class Planner:
     one). No global state."""
 
     def __init__(self, cache_size: int = 4,
-                 disk_cache: Union[DiskCache, None, Literal["config"]] = "config"):
+                 disk_cache: Union[DiskCache, None, Literal["config"]] = "config",
+                 write_disk: bool = True):
+        """`write_disk` False: entries are left to the disk cache's background worker (which
+        builds them again in its own process) instead of being serialised here — planner_node,
+        whose solves must not wait for a write."""
         self._cache: LruCache[CompiledProblem] = LruCache(cache_size)
         self.disk_cache = DiskCache.from_config() if disk_cache == "config" else disk_cache
+        self.write_disk = write_disk
         self.disk_warning = ""  # why the last entry could not be written, if it could not
-        self._pending: list[tuple[str, Formulation]] = []  # built, not yet on disk
+        self.library_state = ""  # the last stored structure's native library (problem_cache)
+        # structures made since the last store_pending: key, the Formulation when built here
+        # (None: restored from disk without a library), the task they are of
+        self._pending: list[tuple[str, Optional[Formulation], Task]] = []
         self._pending_lock = threading.Lock()
 
     @property
@@ -80,20 +88,30 @@ class Planner:
         if self.disk_cache is not None:
             found = self.disk_cache.load(key)
             if found.snapshot is not None:
-                return Formulation.restore(task, found.snapshot), "disk"
+                if not found.library:  # its library is asked for after the solve
+                    self._remember(key, None, task)
+                return (Formulation.restore(task, found.snapshot),
+                        "library" if found.library else "disk")
         form = Formulation(task)
         if self.disk_cache is not None:  # written after the solve (store_pending): 1-2 s
-            with self._pending_lock:
-                self._pending.append((key, form))
+            self._remember(key, form, task)
         return form, "built"
+
+    def _remember(self, key: str, form: Optional[Formulation], task: Task) -> None:
+        with self._pending_lock:
+            self._pending.append((key, form, task))
 
     def store_pending(self) -> int:
         """Write the problems built since the last call to the disk cache (serialising one
-        takes about as long as building it); returns how many there were."""
+        takes about as long as building it; not with `write_disk` False) and ask its
+        background worker for their native libraries; returns how many there were."""
         with self._pending_lock:
             pending, self._pending = self._pending, []
-        for key, form in pending:
-            self._write(key, form)
+        self.library_state = ""
+        for key, form, task in pending:
+            if form is not None and self.write_disk:
+                self._write(key, form)
+            self.library_state = self.disk_cache.request(key, task)
         return len(pending)
 
     def _write(self, key: str, form: Formulation) -> None:

@@ -10,9 +10,10 @@ import tempfile
 
 import pytest
 
-from hopper_planner.problem_cache import ENV
+from hopper_planner.problem_cache import ENV, LIBRARIES_ENV
 
 os.environ[ENV] = tempfile.mkdtemp(prefix="hopper_planner_test_cache_")
+os.environ[LIBRARIES_ENV] = "off"  # no background compiles beside the tests (test_native_library turns them on)
 
 from hopper_planner.planner import Planner
 from hopper_planner.task import load_task

@@ -23,8 +23,8 @@ import numpy as np
 from hopper_planner.formulation import (clearance, contact, dynamics, friction_cone, gaps, knots,
                                         limb, objective, orientation, terminal)
 from hopper_planner.formulation.context import NlpContext, Traced
-from hopper_planner.formulation.derivatives import (NlpFunctions, derivative_pieces, deserialise,
-                                                    serialise)
+from hopper_planner.formulation.derivatives import (Maker, NlpFunctions, derivative_pieces,
+                                                    deserialise, serialise)
 from hopper_planner.formulation.parameters import Parameters
 from hopper_planner.formulation.terrain_faces import FaceBatch, TerrainFaces
 from hopper_planner.nlp import Constraints, Variables
@@ -54,7 +54,7 @@ class Snapshot:
     parameters: Parameters
     gap_assignments: list
     batches: list[FaceBatch]
-    pieces: dict[str, str]
+    pieces: dict[str, Maker]  # text, or a native library's loaders
 
 
 class Formulation:
@@ -94,13 +94,18 @@ class Formulation:
         self.functions = NlpFunctions(self._pieces, self._batches, task.terrain)
 
     # -- the disk cache ----------------------------------------------------------------------
-    def snapshot(self) -> Snapshot:
-        """This formulation as plain data (symbols dropped, derivative pieces serialised)."""
+    def snapshot(self, with_pieces: bool = True) -> Snapshot:
+        """This formulation as plain data (symbols dropped, derivative pieces serialised; none
+        with `with_pieces` False: the layout a native library's entry keeps beside it)."""
         return Snapshot(variables=self.variables.stripped(),
                         constraints=self.constraints.stripped(),
                         parameters=self.parameters.stripped(),
                         gap_assignments=list(self.gap_assignments), batches=self._batches,
-                        pieces=serialise(self._pieces))
+                        pieces=serialise(self._pieces) if with_pieces else {})
+
+    def pieces(self) -> dict[str, ca.Function]:
+        """Every derivative piece as a Function (the Hessian differentiated if it was not)."""
+        return {name: self._pieces[name] for name in self._pieces.names()}
 
     @classmethod
     def restore(cls, task: Task, snapshot: Snapshot) -> "Formulation":

@@ -122,10 +122,10 @@ class PlannerNode(common.SettingsNode):
 
     def _open(self) -> None:
         """Planner, caches, publishers, subscriptions, worker and recorder (configure)."""
-        # compiled problems in memory only: the node's disk-cache writes (beside its solves)
-        # went with failures in a CI run of 2026-12-17 that local runs did not reproduce;
-        # hopper-plan and the Python API keep the disk cache
-        self._planner = Planner(cache_size=self._settings["cache_size"], disk_cache=None)
+        # the disk cache is read here; its entries and native libraries are written by its
+        # background worker process (problem_cache.py), never by a thread beside the solves
+        # (the node's own writes went with failures in a CI run of 2026-12-17)
+        self._planner = Planner(cache_size=self._settings["cache_size"], write_disk=False)
         self._terrains = common.TerrainCache(self._settings["cache_size"])
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_stamp: Optional[str] = None
@@ -481,6 +481,7 @@ class PlannerNode(common.SettingsNode):
         values = {**about, "ipopt_status": stats.status,
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
                   "build_source": stats.build_source,
+                  "library": self._planner.library_state,
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "warm_start": "true" if stats.warm_start else "false",
                   "warm_shift_s": f"{stats.warm_shift_s:.4f}",

@@ -4,10 +4,12 @@ process, this client over DDS (its own ROS domain). Not a test: prints a table, 
     .venv/bin/python bench/latency.py [--repeats 3] [--json bench/latency.json]
                                       [--hessian exact|auto|limited-memory]
 
-Cases, each repeated (a fresh planner_node process per repeat; planner_node keeps compiled
-problems in memory only — docs/formulation.md "Disk cache" — so each process's first goal is
-a cold build; the environment still points the disk cache at a directory of this run, empty
-at its start, so a node that used it again would show "disk" builds after repeat 1):
+Cases, each repeated (a fresh planner_node process per repeat; the disk cache is a directory
+of this run, empty at its start, so process 1 builds every structure; planner_node reads the
+disk cache and its background worker writes the entries and compiles their native libraries
+— docs/formulation.md "Disk cache" — which this script waits for, up to --worker-wait s,
+before it starts the next process: processes 2+ show what a robot's node restarted on known
+structures sees):
 - ``first goal``: the first goal after start, on a new 2 cm ridge map (the obstacle task's
   0.55 m ridge as a PointCloud2);
 - ``second goal, same map``: another goal (0.1 m further) on that map (the crop window, snapped
@@ -21,8 +23,8 @@ at its start, so a node that used it again would show "disk" builds after repeat
   the node starts the replan from the replanned plan's solution shifted by it (warm start,
   status warm_shift_s).
 Latency = publish of the input -> arrival of ~/plan here; build and solve are the node's own
-status values (build_source says memory, disk or built; warm: how many of the runs started
-from the previous plan's solution).
+status values (build_source says memory, disk, library or built; warm: how many of the runs
+started from the previous plan's solution).
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from sensor_msgs.msg import PointCloud2
 
-from hopper_planner.problem_cache import ENV
+from hopper_planner.problem_cache import ENV, DiskCache
 from hopper_planner.ros import common
 from hopper_planner.ros import conversions as conv
 from hopper_planner.ros.demo import scenario_grid
@@ -227,6 +229,18 @@ def one_process(cache: Path, log: Path, node_args: list[str]) -> dict[str, dict[
     return out
 
 
+def wait_for_workers(cache: Path, limit_s: float) -> dict[str, Any]:
+    """Wait until the disk cache's background workers are done (or `limit_s` passed)."""
+    disk = DiskCache(cache, 0)
+    start = time.monotonic()
+    while disk.pending_jobs() and time.monotonic() - start < limit_s:
+        time.sleep(1.0)
+    return {"waited_s": round(time.monotonic() - start, 1),
+            "jobs_left": len(disk.pending_jobs()),
+            "libraries": len(list(cache.glob("*.lib"))),
+            "failed": [p.read_text(errors="replace")[:200] for p in cache.glob("*.failed")]}
+
+
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     ok = [r for r in rows if r["ok"]]
     if not ok:
@@ -249,11 +263,17 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=Path(__file__).with_suffix(".json"))
     parser.add_argument("--hessian", choices=("exact", "auto", "limited-memory"),
                         help="planner_node's solver.hessian (default: config/planner.yaml's)")
+    parser.add_argument("--worker-wait", type=float, default=900.0,
+                        help="s to wait after each process for the disk cache's workers")
     args = parser.parse_args()
     cache = Path(tempfile.mkdtemp(prefix="hopper_latency_cache_"))
     log = cache / "planner_node.log"
     node_args = ["--ros-args", "-p", f"solver.hessian:={args.hessian}"] if args.hessian else []
-    runs = [one_process(cache, log, node_args) for _ in range(args.repeats)]
+    runs, workers = [], []
+    for _ in range(args.repeats):
+        runs.append(one_process(cache, log, node_args))
+        workers.append(wait_for_workers(cache, args.worker_wait))
+        print(f"process {len(runs)}: disk cache workers {workers[-1]}", flush=True)
     cases = list(runs[0])
     table: dict[str, Any] = {}
     # process 1 apart: with a disk cache, the later processes would restore from it
@@ -273,7 +293,7 @@ def main() -> None:
               f"{row['warm_starts']:>2d}/{row['ok']:<2d} {row['shifted']:>2d}/{row['ok']:<2d}  "
               f"{','.join(row['build_sources'])}")
     args.json.write_text(json.dumps({"hessian": args.hessian or "config", "cases": table,
-                                     "runs": runs}, indent=1))
+                                     "runs": runs, "disk_cache_workers": workers}, indent=1))
     print(f"written {args.json}")
 
 

@@ -16,6 +16,7 @@ same as JSON.
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import time
 from pathlib import Path
@@ -26,6 +27,7 @@ import numpy as np
 from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError
 from hopper_planner.planner import Planner
+from hopper_planner.problem_cache import LIBRARIES_ENV
 from hopper_planner.schedule_search import concrete_task
 from hopper_planner.schema import merge
 from hopper_planner.task import task_from_dict
@@ -73,6 +75,8 @@ def run(path: Path, planner: Planner, wall_time: float, hessian: Optional[str] =
 
 
 def main() -> None:
+    # solves timed without the disk cache's compiles beside them (=on to have those)
+    os.environ.setdefault(LIBRARIES_ENV, "off")
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*", help="scenario names (file stems) to run")
     parser.add_argument("--wall-time", type=float, default=10.0,

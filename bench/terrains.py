@@ -16,6 +16,7 @@ the share of grid cases that converged and validated and the median solve times;
 from __future__ import annotations
 
 import argparse
+import os
 import dataclasses
 import json
 import time
@@ -28,6 +29,7 @@ from scipy import ndimage
 from hopper_planner import resources
 from hopper_planner.errors import HopperPlannerError
 from hopper_planner.planner import Planner
+from hopper_planner.problem_cache import LIBRARIES_ENV
 from hopper_planner.schedule_search import concrete_task
 from hopper_planner.schema import merge
 from hopper_planner.task import Task, task_from_dict
@@ -116,6 +118,8 @@ def plan_case(planner: Planner, source: Task, terrain) -> dict:
 
 
 def main() -> None:
+    # solves timed without the disk cache's compiles beside them (=on to have those)
+    os.environ.setdefault(LIBRARIES_ENV, "off")
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*")
     parser.add_argument("--resolutions", nargs="*", type=float, default=[0.02, 0.05, 0.1])

@@ -27,7 +27,8 @@ def run(job_path: Path) -> int:
     """Do the job in `job_path`; 0 on success, 1 when it failed (noted beside the entry)."""
     try:
         job: Job = pickle.loads(job_path.read_bytes())
-    except Exception:  # noqa: BLE001 - nothing to note it against
+    except Exception as error:  # noqa: BLE001 - noted under the job's own name (its digest)
+        _note(job_path.with_suffix(".failed"), f"the job did not unpickle: {error!r}")
         job_path.unlink(missing_ok=True)
         return 1
     cache = DiskCache(Path(job.directory), job.max_bytes, job.compiler, job.nice)
@@ -52,6 +53,13 @@ def run(job_path: Path) -> int:
         return 1
     finally:
         job_path.unlink(missing_ok=True)
+
+
+def _note(path: Path, reason: str) -> None:
+    try:
+        path.write_text(reason)
+    except OSError:
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:

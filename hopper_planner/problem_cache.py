@@ -142,15 +142,16 @@ class DiskCache:
                 where = str(Path(xdg) / where[len("~/.cache/"):])
         if where.strip().lower() in OFF:
             return None
-        libraries = config["libraries"]
-        compiler = None
+        libraries = config.get("libraries") or {"enabled": False}  # an older cache.yaml: off
+        compiler, nice = None, 0
         if bool(libraries["enabled"]) and os.environ.get(LIBRARIES_ENV, "on").strip().lower() \
                 not in OFF + ("0", "false"):
             compiler = CompilerOptions(command=str(libraries["compiler"]),
                                        flags=tuple(str(f) for f in libraries["flags"]),
                                        timeout_s=float(libraries["timeout_s"]))
+            nice = int(libraries["nice"])
         return cls(Path(where), int(float(config["max_megabytes"]) * 1024 * 1024), compiler,
-                   int(libraries["nice"]))
+                   nice)
 
     def path(self, structure: str) -> Path:
         return self.directory / Header.of(structure).file_name()

@@ -127,7 +127,7 @@ def test_the_worker_writes_entry_and_library_for_a_planner_that_writes_none(tmp_
     assert cold.solver.success and node.library_state == "started"
     assert disk.request(key, task) == "pending"  # asked once, not once per goal
     _wait_for_workers(disk)
-    assert disk.library_state(key) == "ready"
+    assert disk.library_state(key) == "ready", disk.library_state(key)
     assert disk.path(key).is_file()  # the serialised entry, written by the worker
     plan = Planner(cache_size=1, disk_cache=disk).plan(task)
     assert plan.solver.build_source == "library"
@@ -139,4 +139,18 @@ def test_a_job_file_that_is_no_job_fails_cleanly(tmp_path):
     job.write_bytes(b"not a pickle")
     assert cache_worker.run(job) == 1
     assert not job.exists()
+    assert "did not unpickle" in (tmp_path / "broken.failed").read_text()
     assert cache_worker.main([]) == 2  # usage
+
+
+def test_libraries_follow_config_cache_yaml_unless_the_environment_turns_them_off(monkeypatch,
+                                                                                 tmp_path):
+    monkeypatch.setenv(problem_cache.ENV, str(tmp_path))
+    monkeypatch.setenv(problem_cache.LIBRARIES_ENV, "on")
+    disk = DiskCache.from_config()
+    assert disk.compiler is not None and disk.compiler.command == "cc"
+    assert "-shared" in disk.compiler.flags and disk.nice == 19
+    monkeypatch.setenv(problem_cache.LIBRARIES_ENV, "off")
+    disk = DiskCache.from_config()
+    assert disk.compiler is None and disk.library_state("any structure") == "off"
+    assert disk.request("any structure", None) == "off" and not disk.pending_jobs()

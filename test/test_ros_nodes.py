@@ -39,6 +39,9 @@ def test_without_a_height_map_it_plans_on_the_default_task_terrain(system):
     assert client.states()[-1]["state"] == "succeeded", client.states()[-1]
     # it says so: planned on the default task's terrain, not on a map
     assert client.states()[-1]["terrain"] == "default_task 'obstacle' (no height map received)"
+    # a structure new to the node is handed to the disk cache's worker after it is published:
+    # its native library is asked for ("off": the test suite turns libraries off)
+    assert client.states()[-1]["library"] == "off", client.states()[-1]
     # the simulator publishes its path and its verdict on two topics: wait for both, so that
     # neither arrives late into the next test's counts
     assert wait_for(lambda: client.count("plan") == 1 and client.count("verdict") == 1
@@ -548,6 +551,7 @@ def test_a_replan_from_odometry_along_the_plan_is_the_plan_projected_and_feasibl
     replan = _plan_goal(client, goal_y)
     assert replan["ipopt_status"] == "Warm_Start_Projected", planner._last_plan.solver.message
     assert replan["iterations"] == "0" and replan["hessian"] == "none", replan
+    assert replan["library"] == "", replan  # from memory: nothing asked of the disk cache
     shift = conv.key_ns(conv.stamp_key(odom.header.stamp)) - conv.key_ns(
         conv.stamp_key(current.header.stamp))
     assert float(replan["warm_shift_s"]) == pytest.approx(shift * 1e-9, abs=1e-3), replan

@@ -481,7 +481,6 @@ class PlannerNode(common.SettingsNode):
         values = {**about, "ipopt_status": stats.status,
                   "iterations": stats.iterations, "build_time_s": f"{stats.build_time_s:.4f}",
                   "build_source": stats.build_source,
-                  "library": self._planner.library_state,
                   "solve_time_s": f"{stats.solve_time_s:.4f}",
                   "warm_start": "true" if stats.warm_start else "false",
                   "warm_shift_s": f"{stats.warm_shift_s:.4f}",
@@ -512,6 +511,9 @@ class PlannerNode(common.SettingsNode):
             self._published = (request, inputs, values["plan_stamp"])
             self._last_plan, self._last_plan_start = plan, conv.stamp_key(stamp)
         values["duration_s"] = f"{plan.t[-1]:.4f}"
+        # a structure new to the disk cache: its worker process is started (returns at once)
+        self._planner.store_pending()
+        values["library"] = self._planner.library_state
         text = f"plan to ({goal}) over {plan.t[-1]:.3f} s{note}"
         self.get_logger().info(f"request {request.id} solved in {stats.solve_time_s:.3f} s "
                                f"(build {stats.build_time_s:.3f} s, {stats.iterations} "

@@ -614,3 +614,30 @@ def test_replans_follow_odometry_at_a_bounded_rate_the_latest_state_winning(syst
     time.sleep(1.0)
     assert client.count("plan") == plans
     assert not [s for s in client.states()[start:] if s["state"] == "replanning"]
+
+
+def test_a_new_map_s_terrain_is_made_ready_before_the_goal_that_follows(system):
+    """After a plan, a new map (another ridge height, the same window): its terrain's surface,
+    envelope and floor splines are made in the background before any goal asks; the goal
+    that follows plans on that very terrain object."""
+    planner, _, client = system
+    client.send_map(scenario_grid("obstacle", 0.02, (-0.6, 0.6), (-2.2, 1.7)))
+    _plan_goal(client, 0.9)
+    grid = scenario_grid("obstacle", 0.02, (-0.6, 0.6), (-2.2, 1.7))
+    grid = conv.HeightGrid(heights=grid.heights * (0.45 / grid.heights.max()),
+                           resolution=grid.resolution, origin=grid.origin)
+    client.send_map(grid)
+
+    def prepared():
+        terrains = list(planner._terrains._items._items.values())
+        ready = [t for t in terrains if np.isclose(np.nanmax(t.raw), 0.45)
+                 and all(k in t._functions for k in ("tensor_surface", "tensor_envelope",
+                                                     "tensor_floor"))]
+        return ready[0] if ready else None
+
+    assert wait_for(lambda: prepared() is not None, 20.0)
+    terrain = prepared()
+    _plan_goal(client, 0.9)
+    assert planner._last_plan is not None
+    used = [t for t in planner._terrains._items._items.values() if np.isclose(np.nanmax(t.raw), 0.45)]
+    assert used == [terrain]  # the goal found the prepared terrain, made no other

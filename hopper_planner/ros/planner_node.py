@@ -127,6 +127,9 @@ class PlannerNode(common.SettingsNode):
         # (the node's own writes went with failures in a CI run of 2026-12-17)
         self._planner = Planner(cache_size=self._settings["cache_size"], write_disk=False)
         self._terrains = common.TerrainCache(self._settings["cache_size"])
+        # a new map's terrain (splines, envelope) made ready for the goal that follows it
+        self._prefetch = common.BackgroundLatest("terrain prefetch", lambda error: self.get_logger(
+            ).debug(f"the new map's terrain was not prepared ahead: {error}"))
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_stamp: Optional[str] = None
         self._start: Optional[conv.StartState] = None
@@ -184,6 +187,7 @@ class PlannerNode(common.SettingsNode):
         self._configured = False
         self.destroy_timer(self._replan_timer)
         finished = self._worker.shutdown(timeout)
+        finished = self._prefetch.close(timeout) and finished
         for sub in self._subs:
             self.destroy_subscription(sub)
         for pub in (*self._pubs.values(), self._pub_status):
@@ -265,6 +269,7 @@ class PlannerNode(common.SettingsNode):
         self.get_logger().info(text)
         self._record(self._map_topic, msg)
         self._status("accepted", text, input="height_map", map_stamp=stamp)
+        self._prepare_terrain(grid, active)
         if active is None:
             if settings["replan.on_map"]:
                 with self._lock:
@@ -284,6 +289,25 @@ class PlannerNode(common.SettingsNode):
                                f"{request.id} {what}: replanning")
         self._submit(replace(inputs, grid=grid, grid_stamp=stamp),
                      why=f"the height map changed under it (map {stamp}, {what})")
+
+    def _prepare_terrain(self, grid: conv.HeightGrid,
+                         active: Optional[tuple[Request, Inputs]]) -> None:
+        """Make the terrain of `grid` ready in the background for the window of the newest
+        goal (the running request's, else the last published plan's): a goal that follows
+        on that window finds its splines and envelope made (0.1 s of a new map's plan)."""
+        with self._lock:
+            latest = active or self._published
+        if latest is None:
+            return
+        points, s = latest[1].window_points(), self._settings
+
+        def prepare() -> None:
+            window = common.crop_grid(grid, points, s["height_map.crop_margin"],
+                                      s["height_map.crop_quantum"])
+            self._terrains.get(window, s.trial.formulation.height_map,
+                               s.trial.formulation.gap_detection).prepare()
+
+        self._prefetch.offer(prepare)
 
     def _on_replan_timer(self) -> None:
         """Replan the latest goal (the running request's, else the last published plan's) from

@@ -122,6 +122,10 @@ class Terrain(abc.ABC):
         """True when the terrain is one plane height: its envelopes equal it for any dilation."""
         return False
 
+    def prepare(self) -> None:
+        """Make now what its first plan would make (a grid's splines), so that a plan that
+        follows does not wait for it. Nothing to make by default."""
+
     gap_detection: Optional[GapDetection] = None  # set by the concrete terrains
 
     def gap_step(self) -> float:

@@ -24,6 +24,7 @@ height is flat: its faces are that constant, with no spline at all.
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
@@ -112,6 +113,24 @@ class GridTerrain(Terrain):
         self.unknown_fraction = float(unknown_fraction)
         self._flat = bool(np.ptp(self.filled) == 0.0)  # asked at every face evaluation
         self._functions: dict[str, Any] = {}  # CasADi functions and TensorSplines, built once
+        # one maker at a time: planner_node prepares a new map's splines in a thread while a
+        # goal's plan may ask for them (the second waits instead of making them again)
+        self._making = threading.RLock()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        del state["_making"]  # a lock does not pickle (a disk-cache job carries the terrain)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._making = threading.RLock()
+
+    def prepare(self) -> None:
+        """Make the surface, envelope and floor splines a plan evaluates."""
+        if not self.is_flat():
+            for kind in ("surface", "envelope", "floor"):
+                self.tensor_spline(kind)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -229,28 +248,33 @@ class GridTerrain(Terrain):
     def tensor_spline(self, kind: str) -> TensorSpline:
         """The surface (x, y) or the envelope / floor (x, y, d) spline, built once."""
         key = "tensor_" + kind
-        if key not in self._functions:
-            grid = self.lattice()
-            x0, y0 = grid.origin
-            if kind == "surface":
-                heights = self.filled
-                if self.is_noisy():  # the surface the foot lands on: the map without its noise
-                    # a median keeps steps where they are (a Gaussian of 1.5 cells moved a 10 cm
-                    # map's step edge by 5 cm at a foothold 19 cm away)
-                    size = 2 * self.options.surface_smoothing + 1
-                    heights = ndimage.median_filter(heights, size=size, mode="nearest")
-                coeffs = surface_coefficients(heights, self.resolution, grid)
-                rows, cols = coeffs.shape
-                spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0))),
-                                      (3, 3), coeffs.T.copy())
-            else:
-                coeffs = self.envelope_coefficients(kind)
-                rows, cols, _ = coeffs.shape
-                spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0)),
-                                       np.array(self.dilation_knots())), (3, 3, 2),
-                                      np.transpose(coeffs, (1, 0, 2)).copy())
-            self._functions[key] = spline
-        return self._functions[key]
+        with self._making:
+            return self._functions[key] if key in self._functions else self._make_spline(kind)
+
+    def _make_spline(self, kind: str) -> TensorSpline:
+        """Fit one of :meth:`tensor_spline`'s splines (its caller holds the lock)."""
+        key = "tensor_" + kind
+        grid = self.lattice()
+        x0, y0 = grid.origin
+        if kind == "surface":
+            heights = self.filled
+            if self.is_noisy():  # the surface the foot lands on: the map without its noise
+                # a median keeps steps where they are (a Gaussian of 1.5 cells moved a 10 cm
+                # map's step edge by 5 cm at a foothold 19 cm away)
+                size = 2 * self.options.surface_smoothing + 1
+                heights = ndimage.median_filter(heights, size=size, mode="nearest")
+            coeffs = surface_coefficients(heights, self.resolution, grid)
+            rows, cols = coeffs.shape
+            spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0))),
+                                  (3, 3), coeffs.T.copy())
+        else:
+            coeffs = self.envelope_coefficients(kind)
+            rows, cols, _ = coeffs.shape
+            spline = TensorSpline((np.array(self._knots(cols, x0)), np.array(self._knots(rows, y0)),
+                                   np.array(self.dilation_knots())), (3, 3, 2),
+                                  np.transpose(coeffs, (1, 0, 2)).copy())
+        self._functions[key] = spline
+        return spline
 
     def _spline(self, kind: str) -> ca.Function:
         """The same spline as a CasADi function (2 -> 1 or 3 -> 1), for symbolic callers."""

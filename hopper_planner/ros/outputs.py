@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 from std_msgs.msg import Header
@@ -58,23 +58,32 @@ def marker_terrain(task: Task, plan: Plan, limit: int) -> conv.HeightGrid:
     return conv.HeightGrid(heights=heights, resolution=res, origin=(float(lo[0]), float(lo[1])))
 
 
+def plan_message_makers(task: Task, plan: Plan, header: Header, options: OutputOptions,
+                        made_for: dict[str, str]) -> dict[str, Callable[[], Any]]:
+    """{output name (ORDER): a function making its message}, all with `header`: planner_node
+    publishes each as soon as it is made, so ~/plan does not wait for the markers;
+    `made_for`: the plan_info values besides the robot's (goal_stamp, map_stamp)."""
+    return {
+        "plan_info": lambda: conv.status_array(header, INFO_NAME, "succeeded", "plan made for",
+                                               {**made_for, **conv.robot_values(task.robot)}),
+        "plan_dense": lambda: conv.dense_to_trajectory(
+            dense.sample_at_rate(plan, task.robot, options.dense_rate), header),
+        "plan": lambda: conv.plan_to_trajectory(plan, header, task.robot),
+        "contact_forces": lambda: conv.forces_to_trajectory(plan, header),
+        "com_path": lambda: conv.path_message(plan.com, plan.quat_wxyz, plan.t, header),
+        "foot_path": lambda: conv.path_message(plan.foot, None, plan.t, header),
+        "markers": lambda: conv.plan_markers(plan, header, task.robot.body_size,
+                                             options.snapshots, options.force_scale,
+                                             marker_terrain(task, plan,
+                                                            options.max_terrain_points)),
+    }
+
+
 def plan_messages(task: Task, plan: Plan, header: Header, options: OutputOptions,
                   made_for: dict[str, str]) -> dict[str, Any]:
-    """{output name (ORDER): message}, all with `header`; `made_for`: the plan_info values
-    besides the robot's (goal_stamp, map_stamp)."""
-    return {
-        "plan_info": conv.status_array(header, INFO_NAME, "succeeded", "plan made for",
-                                       {**made_for, **conv.robot_values(task.robot)}),
-        "plan_dense": conv.dense_to_trajectory(
-            dense.sample_at_rate(plan, task.robot, options.dense_rate), header),
-        "plan": conv.plan_to_trajectory(plan, header, task.robot),
-        "contact_forces": conv.forces_to_trajectory(plan, header),
-        "com_path": conv.path_message(plan.com, plan.quat_wxyz, plan.t, header),
-        "foot_path": conv.path_message(plan.foot, None, plan.t, header),
-        "markers": conv.plan_markers(plan, header, task.robot.body_size, options.snapshots,
-                                     options.force_scale,
-                                     marker_terrain(task, plan, options.max_terrain_points)),
-    }
+    """{output name (ORDER): message}: :func:`plan_message_makers`' messages, all made."""
+    return {name: make() for name, make in
+            plan_message_makers(task, plan, header, options, made_for).items()}
 
 
 def verdict_values(verdict: Verdict) -> dict[str, str]:

@@ -582,10 +582,11 @@ class PlannerNode(common.SettingsNode):
         (:meth:`plan_stamp`)."""
         s = inputs.settings
         header = Header(stamp=self.plan_stamp(inputs), frame_id=s["frame_id"])
-        messages = outputs.plan_messages(task, plan, header, outputs.OutputOptions.from_values(s.values),
-                                         {"goal_stamp": inputs.goal_stamp, **self._map_used(inputs)})
-        for name in outputs.ORDER:
-            self._emit(self._pubs[name], messages[name])
+        makers = outputs.plan_message_makers(
+            task, plan, header, outputs.OutputOptions.from_values(s.values),
+            {"goal_stamp": inputs.goal_stamp, **self._map_used(inputs)})
+        for name in outputs.ORDER:  # each published as soon as it is made
+            self._emit(self._pubs[name], makers[name]())
         return header.stamp
 
     # -- lifecycle ------------------------------------------------------------------------------

@@ -35,6 +35,7 @@ import dataclasses
 import hashlib
 import os
 import pickle
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -290,8 +291,11 @@ class DiskCache:
             age = time.time() - job.stat().st_mtime
         except OSError:
             return False
-        timeout = self.compiler.timeout_s if self.compiler is not None else 0.0
-        return age < timeout + STALE_TEMPORARY_S  # older: its worker died
+        return age < self._stale_after()  # older: its worker died
+
+    def _stale_after(self) -> float:
+        """Age (s) past which a job or a temporary file has no process working on it."""
+        return STALE_TEMPORARY_S + (self.compiler.timeout_s if self.compiler is not None else 0.0)
 
     def _discard_library(self, digest: str) -> None:
         for suffix in _LIBRARY_FILES:
@@ -311,10 +315,11 @@ class DiskCache:
 
     def _trim(self) -> None:
         now = time.time()
-        for path in self.directory.glob("*.tmp"):  # left by a process stopped mid-write
+        # left by a process stopped mid-write, or a worker stopped mid-compile
+        for path in [*self.directory.glob("*.tmp"), *self.directory.glob("*.build")]:
             try:
-                if now - path.stat().st_mtime > STALE_TEMPORARY_S:
-                    path.unlink()
+                if now - path.stat().st_mtime > self._stale_after():
+                    shutil.rmtree(path) if path.is_dir() else path.unlink()
             except OSError:
                 pass
         entries = []

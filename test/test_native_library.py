@@ -6,6 +6,7 @@ noted and not tried again; the background worker writes the entry and the librar
 planner that writes none itself (planner_node's), without the planner waiting for it."""
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -154,3 +155,22 @@ def test_libraries_follow_config_cache_yaml_unless_the_environment_turns_them_of
     disk = DiskCache.from_config()
     assert disk.compiler is None and disk.library_state("any structure") == "off"
     assert disk.request("any structure", None) == "off" and not disk.pending_jobs()
+
+
+def test_leftovers_of_a_stopped_worker_are_cleared_once_stale(tmp_path):
+    disk = DiskCache(tmp_path, 512 * MB, COMPILER)
+    old = time.time() - disk._stale_after() - 10.0
+    build, temporary, job = tmp_path / "a.build", tmp_path / "b.so.tmp", tmp_path / "c.job"
+    build.mkdir()
+    (build / "pieces.c").write_text("int x;")
+    temporary.write_bytes(b"")
+    job.write_bytes(b"")
+    fresh_build, fresh_job = tmp_path / "d.build", tmp_path / "e.job"
+    fresh_build.mkdir()
+    fresh_job.write_bytes(b"")
+    for path in (build, temporary, job):
+        os.utime(path, (old, old))
+    assert disk.pending_jobs() == [fresh_job]  # the old job's worker is gone
+    disk._trim()
+    assert not build.exists() and not temporary.exists()
+    assert fresh_build.exists()  # a worker may be compiling there

@@ -272,14 +272,19 @@ class DiskCache:
             return "pending"  # another process asked first
         except OSError as error:
             return f"failed: {error}"
-        with os.fdopen(fd, "wb") as stream:
-            pickle.dump(Job(str(self.directory), self.max_bytes, structure, task,
-                            self.compiler, self.nice), stream, protocol=pickle.HIGHEST_PROTOCOL)
-        self._workers = [w for w in self._workers if w.poll() is None]  # reap finished ones
-        self._workers.append(subprocess.Popen(
-            [sys.executable, "-m", "hopper_planner.cache_worker", str(job)],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            start_new_session=True))  # outlives a short process (hopper-plan) that asked
+        try:
+            with os.fdopen(fd, "wb") as stream:
+                pickle.dump(Job(str(self.directory), self.max_bytes, structure, task,
+                                self.compiler, self.nice), stream,
+                            protocol=pickle.HIGHEST_PROTOCOL)
+            self._workers = [w for w in self._workers if w.poll() is None]  # reap finished ones
+            self._workers.append(subprocess.Popen(
+                [sys.executable, "-m", "hopper_planner.cache_worker", str(job)],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                start_new_session=True))  # outlives a short process (hopper-plan) that asked
+        except Exception as error:  # noqa: BLE001 - the plan is made: say why, never raise
+            self._discard(job)
+            return f"failed: the worker was not started ({type(error).__name__}: {error})"
         return "started"
 
     def pending_jobs(self) -> list[Path]:

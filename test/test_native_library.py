@@ -174,3 +174,17 @@ def test_leftovers_of_a_stopped_worker_are_cleared_once_stale(tmp_path):
     disk._trim()
     assert not build.exists() and not temporary.exists()
     assert fresh_build.exists()  # a worker may be compiling there
+
+
+def test_a_worker_that_cannot_be_started_is_reported_not_raised(tmp_path, monkeypatch):
+    disk = DiskCache(tmp_path, 512 * MB, COMPILER)
+
+    def refuse(*args, **kwargs):
+        raise OSError("no more processes")
+
+    monkeypatch.setattr(problem_cache.subprocess, "Popen", refuse)
+    state = disk.request("a structure", None)
+    assert state.startswith("failed: the worker was not started") and "no more processes" in state
+    assert not disk.pending_jobs()  # no job left behind to wait for
+    unpicklable = disk.request("another structure", lambda: None)  # a lambda does not pickle
+    assert unpicklable.startswith("failed: the worker was not started"), unpicklable

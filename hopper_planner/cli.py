@@ -183,9 +183,11 @@ def _plan_and_report(parser: argparse.ArgumentParser, args: argparse.Namespace,
             if path is not None:
                 prepare_output(path, is_dir, option)
         formats = tuple(f.strip().lower() for f in args.format.split(",") if f.strip())
-        from hopper_planner.figures import FORMATS
-        if not formats or any(f not in FORMATS for f in formats):
-            raise HopperPlannerError(f"--format {args.format}: choose among {', '.join(FORMATS)}")
+        if args.plot is not None:  # matplotlib (0.6 s to import) only for a run that plots
+            from hopper_planner.figures import FORMATS
+            if not formats or any(f not in FORMATS for f in formats):
+                raise HopperPlannerError(f"--format {args.format}: choose among "
+                                         f"{', '.join(FORMATS)}")
         if args.animate is not None:
             if args.animate.suffix.lower() != ".gif":
                 raise HopperPlannerError(f"--animate {args.animate}: the animation is a .gif file")

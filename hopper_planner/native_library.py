@@ -1,11 +1,12 @@
 """Native libraries of a problem's derivative pieces: CasADi's C code generation, compiled by the
 system C compiler and loaded with ``ca.external``.
 
-Why: a disk-cache entry of serialised SX functions costs 0.3-0.8 s to restore (CasADi rebuilds
+Why: a disk-cache entry of serialised SX functions costs 0.6-1.4 s to restore (CasADi rebuilds
 every graph node), about as much as the build it replaces; a library loads in milliseconds,
 and evaluates 2-3x faster than CasADi's SX virtual machine (obstacle, -O0: constraint
 Jacobian 1.6 -> 0.6 ms, Lagrangian Hessian 2.9 -> 1.0 ms). The price is the compiler's time,
-30-150 s per structure at -O0 (12 MB of straight-line C for the obstacle task), which is why
+37 s at -O0 for the obstacle task's 12.6 MB of straight-line C (a worker is done 28-75 s after
+a shipped task's first plan, bench/builds.py), which is why
 :mod:`hopper_planner.cache_worker` compiles in a background process, never inside a plan.
 """
 from __future__ import annotations

@@ -50,8 +50,8 @@ class Planner:
         self.write_disk = write_disk
         self.disk_warning = ""  # why the last entry could not be written, if it could not
         self.library_state = ""  # the last stored structure's native library (problem_cache)
-        # structures made since the last store_pending: key, the Formulation when built here
-        # (None: restored from disk without a library), the task they are of
+        # structures made since the last store_pending: key, the Formulation to write (None:
+        # restored from disk, or written by the worker), the task they are of
         self._pending: list[tuple[str, Optional[Formulation], Task]] = []
         self._pending_lock = threading.Lock()
 
@@ -88,13 +88,13 @@ class Planner:
         if self.disk_cache is not None:
             found = self.disk_cache.load(key)
             if found.snapshot is not None:
-                if not found.library:  # its library is asked for after the solve
-                    self._remember(key, None, task)
+                self._remember(key, None, task)  # its library: asked for after the solve
                 return (Formulation.restore(task, found.snapshot),
                         "library" if found.library else "disk")
         form = Formulation(task)
         if self.disk_cache is not None:  # written after the solve (store_pending): 1-2 s
-            self._remember(key, form, task)
+            # kept for the write only: a Formulation holds its whole SX graph
+            self._remember(key, form if self.write_disk else None, task)
         return form, "built"
 
     def _remember(self, key: str, form: Optional[Formulation], task: Task) -> None:

@@ -70,6 +70,9 @@ def test_a_library_restores_the_problem_and_plans_as_the_entry_and_a_cold_build(
     restored = Planner(cache_size=1, disk_cache=disk)
     plan = restored.plan(task, store=False)
     assert plan.solver.build_source == "library" and plan.solver.success
+    restored.store_pending()
+    assert restored.library_state == "ready"  # said, and no worker asked for it again
+    assert not disk.pending_jobs()
     _same_plan(plan, cold)
     _same_plan(plan, from_entry)
 

@@ -470,6 +470,9 @@ class PlannerNode(common.SettingsNode):
         try:
             self._solve_request(request)
         finally:
+            # what a failed or preempted request built goes to the disk cache's worker too
+            # (a published plan's structures went before its final status)
+            self._planner.store_pending()
             with self._lock:
                 if self._active is not None and self._active[0] is request:
                     self._active = None

@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import time
 
-import numpy as np
 import pytest
 
 from hopper_planner import cache_worker, problem_cache
@@ -17,7 +16,8 @@ from hopper_planner.native_library import CompilerOptions
 from hopper_planner.planner import Planner, structure_key
 from hopper_planner.problem_cache import DiskCache
 from hopper_planner.task import load_task, with_schedule
-from hopper_planner.terrain.height_map import planning_terrain, sample_terrain
+from hopper_planner.terrain.height_map import sample_terrain
+from plan_helpers import on_grid, same_plan
 
 MB = 1024 * 1024
 COMPILER = CompilerOptions("cc", ("-O0", "-shared", "-fPIC"), 600.0)
@@ -31,18 +31,7 @@ def _small_task():
 
 def _on_a_grid(task):
     """`task` on its own terrain sampled as a 5 cm height map (deferred terrain faces)."""
-    o = task.formulation.height_map
-    grid = sample_terrain(task.terrain, 0.05, (-1.0, 1.0), (-2.5, 2.5))
-    start, goal = np.asarray(task.initial.com[:2]), np.asarray(task.goal.com[:2])
-    return task.replace(terrain=planning_terrain(grid, start, goal, o, o.map_margin,
-                                                 o.crop_margin, o.crop_quantum,
-                                                 task.formulation.gap_detection))
-
-
-def _same_plan(a, b) -> None:
-    assert a.solver.iterations == b.solver.iterations
-    for name in ("com", "foot", "force", "quat_wxyz", "t"):
-        assert np.allclose(getattr(a, name), getattr(b, name), atol=1e-9), name
+    return on_grid(task, sample_terrain(task.terrain, 0.05, (-1.0, 1.0), (-2.5, 2.5)))
 
 
 def _wait_for_workers(disk: DiskCache) -> None:
@@ -73,8 +62,8 @@ def test_a_library_restores_the_problem_and_plans_as_the_entry_and_a_cold_build(
     restored.store_pending()
     assert restored.library_state == "ready"  # said, and no worker asked for it again
     assert not disk.pending_jobs()
-    _same_plan(plan, cold)
-    _same_plan(plan, from_entry)
+    same_plan(plan, cold)
+    same_plan(plan, from_entry)
 
 
 def test_a_library_of_other_code_or_one_that_does_not_load_is_never_used(tmp_path,
@@ -101,7 +90,7 @@ def test_a_library_of_other_code_or_one_that_does_not_load_is_never_used(tmp_pat
     assert not old_library.exists()  # discarded with the stale entry it belongs to
     again = Planner(cache_size=1, disk_cache=disk).plan(task, store=False)
     assert again.solver.build_source == "built"
-    _same_plan(again, reference)
+    same_plan(again, reference)
 
 
 def test_a_failed_compile_is_noted_and_not_tried_again(tmp_path):
@@ -135,7 +124,7 @@ def test_the_worker_writes_entry_and_library_for_a_planner_that_writes_none(tmp_
     assert disk.path(key).is_file()  # the serialised entry, written by the worker
     plan = Planner(cache_size=1, disk_cache=disk).plan(task)
     assert plan.solver.build_source == "library"
-    _same_plan(plan, cold)
+    same_plan(plan, cold)
 
 
 def test_a_job_file_that_is_no_job_fails_cleanly(tmp_path):

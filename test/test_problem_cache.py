@@ -13,7 +13,8 @@ from hopper_planner import problem_cache
 from hopper_planner.planner import Planner
 from hopper_planner.problem_cache import DiskCache
 from hopper_planner.task import load_task, with_schedule
-from hopper_planner.terrain.height_map import HeightGrid, planning_terrain
+from hopper_planner.terrain.height_map import HeightGrid
+from plan_helpers import on_grid, same_plan
 
 MB = 1024 * 1024
 
@@ -21,19 +22,9 @@ MB = 1024 * 1024
 def _ridge_task(height: float):
     """The obstacle task on a 5 cm ridge map of one window (`height` changes the data only)."""
     base = with_schedule(load_task("obstacle"), 3, 8)
-    o = base.formulation.height_map
     ys, xs = np.mgrid[-3.0:3.0001:0.05, -2.0:2.0001:0.05]
     grid = HeightGrid(np.maximum(0.0, height * (1.0 - np.abs(ys) / 0.15)), 0.05, (-2.0, -3.0))
-    start, goal = np.asarray(base.initial.com[:2]), np.asarray(base.goal.com[:2])
-    return base.replace(terrain=planning_terrain(grid, start, goal, o, o.map_margin,
-                                                 o.crop_margin, o.crop_quantum,
-                                                 base.formulation.gap_detection))
-
-
-def _same_plan(a, b) -> None:
-    assert a.solver.iterations == b.solver.iterations
-    for name in ("com", "foot", "force", "quat_wxyz", "t"):
-        assert np.allclose(getattr(a, name), getattr(b, name), atol=1e-9), name
+    return on_grid(base, grid)
 
 
 def test_a_same_window_map_is_restored_from_disk_and_plans_like_a_cold_build(tmp_path):
@@ -47,7 +38,7 @@ def test_a_same_window_map_is_restored_from_disk_and_plans_like_a_cold_build(tmp
     cold = Planner(cache_size=1, disk_cache=None).plan(_ridge_task(0.5))
     assert cold.solver.build_source == "built"
     assert warm.solver.success
-    _same_plan(warm, cold)
+    same_plan(warm, cold)
     crossing = np.argmin(np.abs(warm.foot[:, 1]))
     assert warm.foot[crossing, 2] > 0.5          # the new map's higher ridge is cleared
 
@@ -66,7 +57,7 @@ def test_a_stale_entry_is_rebuilt_never_used(tmp_path, monkeypatch, change):
     assert not entry.exists()                    # discarded ...
     again = Planner(cache_size=1, disk_cache=disk).plan(task)
     assert again.solver.build_source == "built"  # ... and rebuilt
-    _same_plan(again, reference)
+    same_plan(again, reference)
     assert disk.load(problem_key(task)).reason == "hit"   # the new entry is valid
 
 
@@ -139,7 +130,7 @@ def test_with_hessian_auto_the_hessian_is_made_only_when_needed(tmp_path, terrai
     restored = Planner(cache_size=1, disk_cache=disk)
     again = restored.plan(task)
     assert again.solver.build_source == "disk" and not _hessian_made(restored, task)
-    _same_plan(again, plan)
+    same_plan(again, plan)
 
     cut = task.replace(solver=dataclasses.replace(task.solver, quasi_newton_max_iterations=2))
     fallback = Planner(cache_size=1, disk_cache=None)

@@ -461,47 +461,6 @@ class TerrainCache:
             grid.heights, grid.resolution, grid.origin, options, gap_detection))[0]
 
 
-class BackgroundLatest:
-    """Runs the latest job offered, one at a time, in a background thread: a job offered while
-    another runs replaces any not yet started (planner_node: a new map's terrain is made ready
-    before a goal asks for it). A job's exception goes to `on_error`."""
-
-    def __init__(self, name: str, on_error: Callable[[Exception], None]):
-        self._job: Optional[Callable[[], None]] = None
-        self._closed = False
-        self._ready = threading.Condition()
-        self._on_error = on_error
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._thread.start()
-
-    def offer(self, job: Callable[[], None]) -> None:
-        with self._ready:
-            if not self._closed:
-                self._job = job
-                self._ready.notify()
-
-    def _run(self) -> None:
-        while True:
-            with self._ready:
-                while self._job is None and not self._closed:
-                    self._ready.wait()
-                if self._closed:
-                    return
-                job, self._job = self._job, None
-            try:
-                job()
-            except Exception as error:  # noqa: BLE001 - a failed job must not end the thread
-                self._on_error(error)
-
-    def close(self, timeout: float) -> bool:
-        """Drop a job not yet started, end the thread; True when it ended within `timeout`."""
-        with self._ready:
-            self._closed, self._job = True, None
-            self._ready.notify()
-        self._thread.join(timeout)
-        return not self._thread.is_alive()
-
-
 class BackgroundSpin:
     """Spin an executor on a thread until :meth:`stop`, then shut it down.
 

@@ -128,8 +128,8 @@ class PlannerNode(common.SettingsNode):
         self._planner = Planner(cache_size=self._settings["cache_size"], write_disk=False)
         self._terrains = common.TerrainCache(self._settings["cache_size"])
         # a new map's terrain (splines, envelope) made ready for the goal that follows it
-        self._prefetch = common.BackgroundLatest("terrain prefetch", lambda error: self.get_logger(
-            ).debug(f"the new map's terrain was not prepared ahead: {error}"))
+        self._prefetch = LatestWorker(self._run_prefetch, lambda _: None,
+                                      name="terrain-prefetch")  # latest map wins
         self._grid: Optional[conv.HeightGrid] = None
         self._grid_stamp: Optional[str] = None
         self._start: Optional[conv.StartState] = None
@@ -187,7 +187,7 @@ class PlannerNode(common.SettingsNode):
         self._configured = False
         self.destroy_timer(self._replan_timer)
         finished = self._worker.shutdown(timeout)
-        finished = self._prefetch.close(timeout) and finished
+        finished = self._prefetch.shutdown(timeout) and finished
         for sub in self._subs:
             self.destroy_subscription(sub)
         for pub in (*self._pubs.values(), self._pub_status):
@@ -307,7 +307,13 @@ class PlannerNode(common.SettingsNode):
             self._terrains.get(window, s.trial.formulation.height_map,
                                s.trial.formulation.gap_detection).prepare()
 
-        self._prefetch.offer(prepare)
+        self._prefetch.submit(prepare)
+
+    def _run_prefetch(self, request: Request) -> None:
+        try:
+            request.payload()
+        except Exception as error:  # noqa: BLE001 - ahead of time only: the goal will say it
+            self.get_logger().debug(f"the new map's terrain was not prepared ahead: {error}")
 
     def _on_replan_timer(self) -> None:
         """Replan the latest goal (the running request's, else the last published plan's) from

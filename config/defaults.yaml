@@ -31,6 +31,9 @@ schedule:
   max_steps: 12                          # the automatic schedule tries at most this many steps
   max_knots_per_phase: 40                # ... and at most this many knots per phase
   nominal_knots_per_phase: 10            # auto: knots per phase when no flight must turn (Case 1)
+  coarse_knots_per_phase: 7              # auto: each step count is tried again with this many knots in
+                                         # those phases (a different problem and guess: towr_stairs 5 x 10
+                                         # stalls in its rotation, 5 x 7 converges in 28 iterations)
   nominal_hop_length: 0.8                # m: auto aims at flights this long (bench/goals.py)
   max_hop_length: 2.0                    # m: the longest flight the planner attempts (prechecks)
   max_climb_per_flight: 1.0              # m: the largest rise between footholds one flight attempts

@@ -20,7 +20,8 @@ from hopper_planner.schema import to_dict
 from hopper_planner.solver import (PROJECTED_STATUS, STALLED_STATUS, CompiledProblem, StopFlag,
                                    TryLimit, accepted)
 from hopper_planner.errors import SolveError, TaskError
-from hopper_planner.schedule_search import candidate_knots, recorded_schedule, search
+from hopper_planner.schedule_search import (Candidate, candidate_knots, coarse_knots,
+                                            recorded_schedule, search)
 from hopper_planner.task import Task, with_schedule
 from hopper_planner.warm_shift import moved_to_goal, shifted_solution
 
@@ -147,7 +148,7 @@ class Planner:
               along: float) -> Plan:
         plan, report = search(task, lambda t, deadline, limit: self.plan_schedule(
             t, stop, deadline, limit, warm, along), lambda: stop is not None and stop.is_set(),
-            prefer=_preferred_steps(task, warm))
+            prefer=_preferred_candidate(task, warm))
         if plan is None:
             refused = [a for a in report.attempts if a.error is not None]
             tried = "; ".join(a.line() for a in report.attempts)
@@ -204,23 +205,26 @@ class Planner:
         return plan
 
 
-def _preferred_steps(task: Task, warm: Optional[Plan]) -> Optional[int]:
-    """The step count of `warm` (its schedule report, or a plan file's record) when the
-    candidate of that count would start from it (same structure, or a file plan's knots fit),
-    for the automatic schedule to try first; else None."""
+def _preferred_candidate(task: Task, warm: Optional[Plan]) -> Optional[Candidate]:
+    """The (steps, knots) candidate of `warm`'s schedule when it would start from `warm` (same
+    structure, or a file plan's knots fit), for the automatic schedule to try first; else
+    None."""
     steps = None if warm is None else recorded_schedule(warm)[0]
     if not task.schedule.is_auto or not isinstance(steps, int):
         return None
-    knots = candidate_knots(task, steps)
-    if knots is None:
-        return None
-    try:
-        concrete = with_schedule(task, steps, knots)
-    except TaskError:
-        return None
-    if warm.solution is not None:
-        return steps if structure_key(concrete) == warm.solution[0] else None
-    return steps if plan_fits(concrete, warm) is None else None
+    for knots in (candidate_knots(task, steps), coarse_knots(task, candidate_knots(task, steps))):
+        if knots is None:
+            continue
+        try:
+            concrete = with_schedule(task, steps, knots)
+        except TaskError:
+            continue
+        if warm.solution is not None:
+            if structure_key(concrete) == warm.solution[0]:
+                return steps, knots
+        elif plan_fits(concrete, warm) is None:
+            return steps, knots
+    return None
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,11 @@ from the task:
   angle (each flight interval turning at most ``turn_utilisation`` x ``max_turn_per_interval``).
 Candidates are tried nominal first (or, for a warm start, the step count of the plan it starts
 from), then one more, one fewer, two more, ... within
-``[fewest, max_steps]``; each is prechecked (and refused with the reason), then solved with
+``[fewest, max_steps]``. With automatic knots each step count is tried twice: with the nominal
+knots, then — a different problem and guess, not more time on the same one — with
+``coarse_knots_per_phase`` in the phases that need no extra knots for a turn (towr_stairs:
+5 steps x 10 stalls at 0.8 in its rotation after 60 iterations, 5 x 7 converges in 28). Each
+is prechecked (and refused with the reason), then solved with
 what is left of ``solver.max_wall_time``, which covers every try and build, for at most
 ``schedule.max_tries`` solves (each but the last cut at ``max_iterations_per_try``, or
 earlier when it stalls). The first
@@ -33,6 +37,8 @@ from hopper_planner.solver import TryLimit
 from hopper_planner.task import Task, with_schedule
 
 REFUSED, FAILED, CHOSEN, SKIPPED = "refused", "failed", "chosen", "not tried"
+Knots = Optional[Union[int, tuple[int, ...]]]  # one for all phases, one per phase, or none fits
+Candidate = tuple[int, Knots]  # (steps, knots per phase)
 
 
 @dataclass
@@ -144,17 +150,44 @@ def candidate_knots(task: Task, steps: int) -> Optional[Union[int, tuple[int, ..
     return tuple(knots) if isinstance(knots, list) else knots
 
 
+def coarse_knots(task: Task, knots: Optional[Union[int, tuple[int, ...]]]
+                 ) -> Optional[tuple[int, ...]]:
+    """The second candidate of a step count whose knots are automatic (`knots`, one per
+    phase): ``coarse_knots_per_phase`` in every phase at the nominal count (turning flights
+    keep theirs). None when the knots are the task's own, or the variant is no different."""
+    s = task.schedule
+    if s.knots_per_phase != "auto" or not isinstance(knots, tuple):
+        return None
+    coarse = tuple(s.coarse_knots_per_phase if k == s.nominal_knots_per_phase else k
+                   for k in knots)
+    return None if coarse == knots else coarse
+
+
+def candidates(task: Task, steps: list[int]) -> list[Candidate]:
+    """(steps, knots per phase) to try, in order: each step count of `steps` with its
+    :func:`candidate_knots`, then with its :func:`coarse_knots` when it has them."""
+    out: list[Candidate] = []
+    for n in steps:
+        knots = candidate_knots(task, n)
+        out.append((n, knots))
+        coarse = coarse_knots(task, knots)
+        if coarse is not None:
+            out.append((n, coarse))
+    return out
+
+
 def _intervals(steps: int, knots: Union[int, tuple[int, ...]]) -> int:
     """Knot intervals of a schedule: 2 steps - 1 phases of `knots` intervals each."""
     return sum(knots) if isinstance(knots, tuple) else (2 * steps - 1) * knots
 
 
 def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
-           stopped: Callable[[], bool], prefer: Optional[int] = None
+           stopped: Callable[[], bool], prefer: Optional[Candidate] = None
            ) -> tuple[Optional[object], ScheduleReport]:
-    """Try the candidate schedules of `task` within its wall-time budget; `prefer`: a step
-    count tried first when it is a candidate (that of the plan a warm start comes from: its
-    structure is compiled and its solution close, where the nominal count may need a build).
+    """Try the candidate schedules of `task` within its wall-time budget; `prefer`: a
+    (steps, knots) candidate tried first when it is one (that of the plan a warm start comes
+    from: its structure is compiled and its solution close, where the nominal one may need a
+    build).
 
     `solve(concrete_task, deadline, limit)` returns a Plan (``plan.solver.success`` says
     whether it may be used); an automatic schedule gives each try at most
@@ -166,15 +199,15 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
     s = task.schedule
     deadline = time.perf_counter() + task.solver.max_wall_time
     steps, reason = candidate_steps(task)
-    if prefer is not None and prefer in steps and steps[0] != prefer:
-        steps = [prefer] + [n for n in steps if n != prefer]
-        reason += f"; but {prefer} before them: the plan it starts from has {prefer}"
+    order = candidates(task, steps)
+    if prefer is not None and prefer in order and order[0] != prefer:
+        order = [prefer] + [c for c in order if c != prefer]
+        reason += f"; but {prefer[0]} before them: the plan it starts from has {prefer[0]}"
     report = ScheduleReport(automatic=s.is_auto, reason=reason)
     failed: list[tuple[object, int, int]] = []
     tries = 0
     build_rate = None  # seconds of build per knot interval, from the last build
-    for n in steps:
-        knots = candidate_knots(task, n)
+    for index, (n, knots) in enumerate(order):
         if knots is None:
             report.attempts.append(Attempt(n, None, REFUSED, "no knots_per_phase up to "
                                            f"max_knots_per_phase ({s.max_knots_per_phase}) "
@@ -199,7 +232,7 @@ def search(task: Task, solve: Callable[[Task, float, Optional[int]], "object"],
                                            f"is less than its build (about {expected:.1f} s)"))
             continue
         tries += 1
-        last_try = tries >= s.max_tries or n == steps[-1]
+        last_try = tries >= s.max_tries or index == len(order) - 1
         limit = (TryLimit(s.max_iterations_per_try, s.stall_window, s.stall_factor)
                  if s.is_auto and not last_try else None)
         plan = solve(concrete, deadline, limit)

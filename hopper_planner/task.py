@@ -108,6 +108,7 @@ class ScheduleOptions:
     max_steps: int = field(metadata=spec(ge=1))
     max_knots_per_phase: int = field(metadata=spec(ge=2))
     nominal_knots_per_phase: int = field(metadata=spec(ge=2))
+    coarse_knots_per_phase: int = field(metadata=spec(ge=2))
     nominal_hop_length: float = field(metadata=spec(gt=0.0))
     max_hop_length: float = field(metadata=spec(gt=0.0))
     max_climb_per_flight: float = field(metadata=spec(gt=0.0))

@@ -190,3 +190,45 @@ def test_a_build_the_remaining_budget_cannot_hold_is_not_started():
     skipped = [a for a in report.attempts if a.outcome == SKIPPED]
     assert skipped and "is less than its build" in skipped[0].detail
     assert plan is not None and report.steps == 5     # the nearest miss is still reported
+
+
+def test_each_step_count_is_tried_again_with_coarse_knots_where_nothing_turns():
+    """Automatic knots: every step count is a candidate twice, the nominal knots first, then
+    coarse_knots_per_phase in the phases at the nominal count — a turning flight keeps the
+    knots its turn needs. Knots the task gives are its own: no second candidate."""
+    from hopper_planner.schedule_search import candidates
+
+    task = load_task("somersault_rest")
+    s = task.schedule
+    order = candidates(task, [4, 5])
+    assert [n for n, _ in order] == [4, 4, 5, 5]
+    nominal, coarse = order[0][1], order[1][1]
+    assert nominal == auto_knots(task, 4)
+    turning = [i for i, k in enumerate(nominal) if k != s.nominal_knots_per_phase]
+    assert turning == [1]
+    assert coarse[1] == nominal[1]
+    assert all(k == s.coarse_knots_per_phase for i, k in enumerate(coarse) if i != 1)
+    fixed = task_from_dict(flat_goal(2.0, schedule={"knots_per_phase": 10}))
+    assert candidates(fixed, [3, 4]) == [(3, 10), (4, 10)]
+
+
+def test_a_warm_start_prefers_the_knots_its_plan_was_solved_with():
+    """A plan solved with the coarse knots warm-starts that very candidate: it is tried first
+    (its structure is compiled, its solution close), not the nominal knots of its step
+    count."""
+    from types import SimpleNamespace
+
+    from hopper_planner.planner import _preferred_candidate, structure_key
+    from hopper_planner.schedule_search import candidate_knots, coarse_knots
+
+    task = task_from_dict(flat_goal(2.0))
+    knots = coarse_knots(task, candidate_knots(task, 3))
+    key = structure_key(with_schedule(task, 3, knots))
+    warm = SimpleNamespace(schedule=SimpleNamespace(steps=3, knots_per_phase=knots),
+                           solution=(key, None))
+    assert _preferred_candidate(task, warm) == (3, knots)
+    nominal = structure_key(with_schedule(task, 3, candidate_knots(task, 3)))
+    warm.solution = (nominal, None)
+    assert _preferred_candidate(task, warm) == (3, candidate_knots(task, 3))
+    warm.solution = ("another structure", None)
+    assert _preferred_candidate(task, warm) is None

@@ -38,6 +38,9 @@ def _dilated_sharp(terrain, points, dilation, n=81, reduce=np.max):
     return reduce(terrain.height(points[:, None, :] + offsets[None, :, :]), axis=1)
 
 
+# a stepping stone: a 1 m tall block 0.3 m square standing in a 1 m deep pit
+STONE = [Gap("gap", "y", -0.8, 0.8, 1.0, x=(-0.6, 0.6)),
+         Block("block", "y", -0.15, 0.15, 1.0, x=(-0.15, 0.15))]
 FEATURES = [
     [Ridge("ridge", "y", 0.0, 0.2, 0.55)],
     [Gap("gap", "y", -0.5, 0.5, 3.0)],
@@ -50,9 +53,16 @@ FEATURES = [
     [Gap("gap", "y", -0.3, 0.3, 1.5, x=(-0.4, 0.4))],
     [Slope("slope", "y", -0.5, 0.5, 0.7, x=(-0.2, 0.6)), Slope("slope", "x", 0.4, 0.9, -0.3)],
     [Gap("gap", "y", -0.2, 0.05, 2.0, x=(-0.1, 0.1))],  # narrower than its walls' run
-    # a stepping stone: a 1 m tall block 0.3 m square standing in a 1 m deep pit
-    [Gap("gap", "y", -0.8, 0.8, 1.0, x=(-0.6, 0.6)),
-     Block("block", "y", -0.15, 0.15, 1.0, x=(-0.15, 0.15))],
+    STONE,
+    # the envelope's grouped terms: touching blocks (one group), disjoint ones, two stones in
+    # a pit (one taller than the pit is deep), a stone across the pit's edge (not inside it)
+    [Block("block", "y", -0.3, 0.0, 0.5), Block("block", "y", 0.0, 0.3, 0.2)],
+    [Block("block", "x", -0.9, -0.5, 0.3), Ridge("ridge", "x", 0.3, 0.3, 0.4),
+     Block("block", "y", 0.8, 1.0, 0.6, x=(-0.2, 0.2))],
+    [Gap("gap", "y", -0.9, 0.9, 1.0, x=(-0.6, 0.6)),
+     Block("block", "y", -0.6, -0.3, 1.0, x=(-0.15, 0.15)),
+     Block("block", "y", 0.3, 0.6, 1.2, x=(-0.15, 0.15))],
+    [Gap("gap", "y", -0.5, 0.5, 1.0), Block("block", "y", 0.3, 0.7, 1.0)],
 ]
 
 
@@ -65,6 +75,23 @@ def test_feature_envelope_never_below_dilated_sharp_terrain(features, dilation):
     envelope = terrain.numeric("envelope", points, dilation)
     # (a smoothed clamp's tail may dip a few nanometres: the bound holds to 1 µm)
     assert np.all(envelope >= _dilated_sharp(terrain, points, dilation) - 1e-6)
+
+
+def test_stepping_stones_in_a_pit_leave_the_envelope_at_the_ground():
+    """Three 1 m stones 0.3 m square, 0.3 m apart, in a 1 m pit, their tops level with the
+    ground: the sharp terrain never rises above 0, and for the body's dilations (its 0.35 m
+    sphere plus its travel) the envelope over the pit and the stones stays within
+    height_tolerance of that — the stones stand only where the pit has dropped, and never
+    two under one point. Summed feature by feature it was 1 m over the pit (the nearest
+    stone's +1 without the pit's -1) and 1.5-3 m over the stones: no stance could clear it."""
+    stones = [Block("block", "y", y, y + 0.3, 1.0, x=(-0.15, 0.15)) for y in (0.95, 1.55, 2.15)]
+    terrain = FeatureTerrain(0.0, [Gap("gap", "y", 0.5, 2.9, 1.0, x=(-0.6, 0.6))] + stones,
+                             SMOOTHING)
+    points = np.column_stack([np.zeros(50), np.linspace(0.3, 3.1, 50)])
+    for d in (0.35, 0.45, 0.6):
+        envelope = terrain.numeric("envelope", points, d)
+        assert np.all(envelope <= SMOOTHING.height_tolerance), (d, envelope.max())
+        assert np.all(envelope >= _dilated_sharp(terrain, points, d) - 1e-6)
 
 
 def test_feature_surface_is_the_terrain_away_from_kinks():
@@ -313,12 +340,12 @@ def test_a_tall_narrow_stone_keeps_a_landable_top():
     reaches the top over the middle of the stone for a
     touchdown-sized disk (walls in the floor run at most floor_max_wall_run), where gentle
     1 m / 5 walls would leave no point of the top at full height."""
-    terrain = FeatureTerrain(0.0, FEATURES[-1], SMOOTHING)
+    terrain = FeatureTerrain(0.0, STONE, SMOOTHING)
     d = 0.03
     top = np.array([[x, y] for x in np.linspace(-0.04, 0.04, 5) for y in np.linspace(-0.04, 0.04, 5)])
     assert np.all(terrain.numeric("floor", top, d) >= -2 * SMOOTHING.height_tolerance)
     assert np.all(terrain.numeric("envelope", top, d) <= 2 * SMOOTHING.height_tolerance)
-    gentle = FeatureTerrain(0.0, FEATURES[-1], dataclasses.replace(SMOOTHING, floor_max_wall_run=1.0))
+    gentle = FeatureTerrain(0.0, STONE, dataclasses.replace(SMOOTHING, floor_max_wall_run=1.0))
     assert np.all(gentle.numeric("floor", top, d) < -0.5)
 
 

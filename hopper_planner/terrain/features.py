@@ -16,7 +16,13 @@ Vertical walls become walls of slope ``wall_slope`` — outside a rising feature
 sinking one. The envelope dilated by d is an upper bound of the sharp terrain's maximum over
 a disk of radius d, feature by feature (the maximum of a sum is at most the sum of maxima):
 a rising feature's shape is widened by d and smoothed from above; a sinking feature's is
-narrowed by d, smoothed from below and kept >= 0 (a gap may only get shallower). The floor is
+narrowed by d, smoothed from below and kept >= 0 (a gap may only get shallower). Rising
+features whose sharp footprints neither overlap nor touch are never both under one point, so
+groups of overlapping ones combine by a smooth maximum instead of the sum, and groups standing
+inside a gap combine with its drop (``FeatureTerrain._envelope_terms``): summed, three 1 m
+stepping stones 0.3 m apart in a 1 m pit gave an envelope of 1-3 m over the pit and the stones
+for the body's 0.35-0.5 m dilation, which no stance could clear; now it stays within
+``height_tolerance`` of the ground there. The floor is
 the mirror image — a lower bound of the sharp terrain's minimum over the disk (rising features
 shrunk, sinking ones grown) — used to keep footholds off crests and edges. d may be a CasADi
 expression (the clearance dilation grows with the motion between knots).
@@ -37,6 +43,63 @@ from hopper_planner.terrain.base import GapDetection, Terrain
 
 Axis = Literal["x", "y"]
 _AXIS_INDEX = {"x": 0, "y": 1}
+
+
+Interval = tuple[float, float]
+
+
+def _footprint(f: "Feature") -> tuple[Interval, Interval]:
+    """The (x, y) ranges outside which the sharp feature is zero: its cross-section's support
+    along its axis (a slope that rises stays up beyond its end), clipped by its limits."""
+    if isinstance(f, Ridge):
+        along = (f.center - f.span / 2.0, f.center + f.span / 2.0)
+    elif isinstance(f, Slope):
+        along = (f.start, np.inf)
+    else:
+        along = (f.start, f.end)
+    ranges = [(-np.inf, np.inf), (-np.inf, np.inf)]
+    ranges[_AXIS_INDEX[f.axis]] = along
+    for axis, (low, high) in f.limits():
+        ranges[axis] = (max(ranges[axis][0], low), min(ranges[axis][1], high))
+    return ranges[0], ranges[1]
+
+
+def _meet(a: tuple[Interval, Interval], b: tuple[Interval, Interval]) -> bool:
+    """Whether two footprints overlap or touch (closed ranges)."""
+    return all(max(ra[0], rb[0]) <= min(ra[1], rb[1]) for ra, rb in zip(a, b))
+
+
+def _inside(a: tuple[Interval, Interval], b: tuple[Interval, Interval]) -> bool:
+    """Whether footprint a lies strictly inside footprint b (a sinking feature's sharp drop is
+    open: at its edges the ground has not dropped yet)."""
+    return all(rb[0] < ra[0] and ra[1] < rb[1] for ra, rb in zip(a, b))
+
+
+def rising_groups(features: list["Feature"]) -> list[list["Feature"]]:
+    """The rising features in groups whose footprints overlap or touch, transitively: features
+    of different groups are never both non-zero at one point."""
+    rising = [f for f in features if f.rises]
+    prints = [_footprint(f) for f in rising]
+    group = list(range(len(rising)))  # union-find over the pairs that meet
+
+    def root(i: int) -> int:
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for i in range(len(rising)):
+        for j in range(i):
+            if _meet(prints[i], prints[j]):
+                group[root(i)] = root(j)
+    out: dict[int, list] = {}
+    for i, f in enumerate(rising):
+        out.setdefault(root(i), []).append(f)
+    return list(out.values())
+
+
+def _smooth_max(a: Any, b: Any, width: float) -> Any:
+    """(a + b + sqrt((a - b)^2 + width^2)) / 2: at least max(a, b), at most width / 2 above."""
+    return (a + b + B.sqrt((a - b) * (a - b) + width * width)) / 2.0
 
 
 def _check_range(value: Optional[Vector], key: str) -> None:
@@ -270,13 +333,55 @@ class FeatureTerrain(Terrain):
         return value
 
     def _sum(self, xy: Any, d: Any, kind: str) -> Any:
+        """The ground plus every feature's face; the envelope by :meth:`_envelope_terms`."""
         if isinstance(xy, np.ndarray):
             total: Any = np.full(xy.shape[:-1], self.ground_height)
         else:  # one row of M values for a (2, M) matrix of points
             total = ca.DM.ones(1, xy.shape[1]) * self.ground_height
+        if kind == "envelope":
+            return total + self._envelope_terms(xy, d)
         for f in self.features:
             value = self._feature(f, xy, d, kind) * f.magnitude
             total = total + (value if f.rises else -value)
+        return total
+
+    def _envelope_terms(self, xy: Any, d: Any) -> Any:
+        """An upper bound of the features' sharp sum over the disk, term by term (the maximum
+        of a sum is at most the sum of maxima), with two tighter terms:
+        - rising groups (:func:`rising_groups`) never stand under one point together: their
+          sums combine by a smooth maximum;
+        - groups standing strictly inside a sinking feature g (stepping stones in a pit) are
+          only ever there together with g's drop: with them, g's term is
+          max(-depth S_g, F - depth), S_g its narrowed factor, F their maximum.
+        Each smooth maximum is at most width / 2 above the maximum; width is height_tolerance
+        over their number, so the whole is at most height_tolerance / 2 above the bound."""
+        groups = rising_groups(self.features)
+        sinking = [f for f in self.features if not f.rises]
+        nested: dict[int, list[list[Feature]]] = {id(g): [] for g in sinking}
+        free = []
+        for group in groups:
+            prints = [_footprint(f) for f in group]
+            host = next((g for g in sinking if all(_inside(p, _footprint(g)) for p in prints)),
+                        None)
+            (nested[id(host)] if host is not None else free).append(group)
+        maxima = max(len(free) - 1, 0) + sum(len(v) for v in nested.values())
+        width = self.smoothing.height_tolerance / max(maxima, 1)
+
+        def largest(gs: list[list[Feature]]) -> Any:
+            sums = [sum(self._feature(f, xy, d, "envelope") * f.magnitude for f in g) for g in gs]
+            top = sums[0]
+            for value in sums[1:]:
+                top = _smooth_max(top, value, width)
+            return top
+
+        total: Any = 0.0
+        if free:
+            total = total + largest(free)
+        for g in sinking:
+            drop = -self._feature(g, xy, d, "envelope") * g.magnitude
+            if nested[id(g)]:
+                drop = _smooth_max(drop, largest(nested[id(g)]) - g.magnitude, width)
+            total = total + drop
         return total
 
     def height(self, xy: np.ndarray) -> np.ndarray:

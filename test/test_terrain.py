@@ -63,6 +63,8 @@ FEATURES = [
      Block("block", "y", -0.6, -0.3, 1.0, x=(-0.15, 0.15)),
      Block("block", "y", 0.3, 0.6, 1.2, x=(-0.15, 0.15))],
     [Gap("gap", "y", -0.5, 0.5, 1.0), Block("block", "y", 0.3, 0.7, 1.0)],
+    # a stone on a descent: the slope drops by less than its height before its end
+    [Slope("slope", "y", -1.0, 1.0, -1.0), Block("block", "y", -0.6, -0.3, 0.8, x=(-0.2, 0.2))],
 ]
 
 

@@ -350,8 +350,8 @@ class FeatureTerrain(Terrain):
         of a sum is at most the sum of maxima), with two tighter terms:
         - rising groups (:func:`rising_groups`) never stand under one point together: their
           sums combine by a smooth maximum;
-        - groups standing strictly inside a sinking feature g (stepping stones in a pit) are
-          only ever there together with g's drop: with them, g's term is
+        - groups standing strictly inside a gap g (stepping stones in a pit) are only ever
+          there together with g's whole drop: with them, g's term is
           max(-depth S_g, F - depth), S_g its narrowed factor, F their maximum.
         Each smooth maximum is at most width / 2 above the maximum; width is height_tolerance
         over their number, so the whole is at most height_tolerance / 2 above the bound."""
@@ -361,8 +361,10 @@ class FeatureTerrain(Terrain):
         free = []
         for group in groups:
             prints = [_footprint(f) for f in group]
-            host = next((g for g in sinking if all(_inside(p, _footprint(g)) for p in prints)),
-                        None)
+            # only a gap drops by its whole depth everywhere on its footprint (a descending
+            # slope drops by less before its end: a stone there stands higher than F - depth)
+            host = next((g for g in sinking if isinstance(g, Gap)
+                         and all(_inside(p, _footprint(g)) for p in prints)), None)
             (nested[id(host)] if host is not None else free).append(group)
         maxima = max(len(free) - 1, 0) + sum(len(v) for v in nested.values())
         width = self.smoothing.height_tolerance / max(maxima, 1)

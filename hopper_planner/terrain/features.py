@@ -29,6 +29,7 @@ expression (the clearance dilation grows with the motion between knots).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Literal, Optional, Union
 
@@ -38,7 +39,7 @@ import numpy as np
 from hopper_planner.errors import TaskError
 from hopper_planner.schema import Vector, spec
 from hopper_planner import backend as B
-from hopper_planner.terrain import shapes
+from hopper_planner.terrain import shapes, smooth
 from hopper_planner.terrain.base import GapDetection, Terrain
 
 Axis = Literal["x", "y"]
@@ -98,8 +99,8 @@ def rising_groups(features: list["Feature"]) -> list[list["Feature"]]:
 
 
 def _smooth_max(a: Any, b: Any, width: float) -> Any:
-    """(a + b + sqrt((a - b)^2 + width^2)) / 2: at least max(a, b), at most width / 2 above."""
-    return (a + b + B.sqrt((a - b) * (a - b) + width * width)) / 2.0
+    """b + hinge_upper(a - b): at least max(a, b), at most width ln 2 above (terrain/smooth)."""
+    return b + smooth.hinge_upper(a - b, width)
 
 
 def _check_range(value: Optional[Vector], key: str) -> None:
@@ -353,8 +354,8 @@ class FeatureTerrain(Terrain):
         - groups standing strictly inside a gap g (stepping stones in a pit) are only ever
           there together with g's whole drop: with them, g's term is
           max(-depth S_g, F - depth), S_g its narrowed factor, F their maximum.
-        Each smooth maximum is at most width / 2 above the maximum; width is height_tolerance
-        over their number, so the whole is at most height_tolerance / 2 above the bound."""
+        Each smooth maximum is at most width ln 2 above the maximum; width is chosen so that
+        all of them together are at most height_tolerance / 2 above the bound."""
         groups = rising_groups(self.features)
         sinking = [f for f in self.features if not f.rises]
         nested: dict[int, list[list[Feature]]] = {id(g): [] for g in sinking}
@@ -367,7 +368,7 @@ class FeatureTerrain(Terrain):
                          and all(_inside(p, _footprint(g)) for p in prints)), None)
             (nested[id(host)] if host is not None else free).append(group)
         maxima = max(len(free) - 1, 0) + sum(len(v) for v in nested.values())
-        width = self.smoothing.height_tolerance / max(maxima, 1)
+        width = self.smoothing.height_tolerance / (2.0 * math.log(2.0) * max(maxima, 1))
 
         def largest(gs: list[list[Feature]]) -> Any:
             sums = [sum(self._feature(f, xy, d, "envelope") * f.magnitude for f in g) for g in gs]
